@@ -1,0 +1,57 @@
+"""Sans-I/O core of scribbler_aio: the command table, codecs and the reply parser.
+
+Pure: bytes in, events out. Nothing here imports asyncio or touches a clock, so it can be driven by any
+I/O layer (or a test) and fuzzed deterministically.
+"""
+
+from __future__ import annotations
+
+from . import commands
+from .codecs import BROADCAST_MAGIC, BROADCAST_SIZE, Param, ReplyCodec
+from .commands import COMMANDS, PACKET_SIZE, Command, Opcode, Target, by_name, by_opcode
+from .models import Announcement, BinarySensors, Model, RobotInfo, SensorReading
+from .parser import (
+    Broadcast,
+    Event,
+    Expectation,
+    Garbage,
+    ParserState,
+    Reply,
+    ReplyFailed,
+    ReplyParser,
+    broadcast_name,
+)
+from .shapes import Fixed, Line, NoReply, ReplyShape
+
+__all__ = [
+    "BROADCAST_MAGIC",
+    "BROADCAST_SIZE",
+    "COMMANDS",
+    "PACKET_SIZE",
+    "Announcement",
+    "BinarySensors",
+    "Broadcast",
+    "Command",
+    "Event",
+    "Expectation",
+    "Fixed",
+    "Garbage",
+    "Line",
+    "Model",
+    "NoReply",
+    "Opcode",
+    "Param",
+    "ParserState",
+    "Reply",
+    "ReplyCodec",
+    "ReplyFailed",
+    "ReplyParser",
+    "ReplyShape",
+    "RobotInfo",
+    "SensorReading",
+    "Target",
+    "broadcast_name",
+    "by_name",
+    "by_opcode",
+    "commands",
+]

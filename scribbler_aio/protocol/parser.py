@@ -1,0 +1,276 @@
+"""Sans-I/O reply parser: feed bytes, get events. No clock, no I/O, no asyncio.
+
+The wire has no framing (protocol.md §2): a reply is recognised only because the client knows what it
+asked for. So the parser is told what to expect (:meth:`ReplyParser.expect`), then reassembles that reply
+from whatever chunks arrive. Between replies, and before an echo, it recognises the robot's ``IPRE`` name
+broadcasts; anything else there is reported as :class:`Garbage`. The 9-byte echo is the only sync marker:
+a mismatch ends the expectation with :class:`ReplyFailed` and the link resyncs; the parser never guesses.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+from ..errors import ProtocolError
+from .codecs import BROADCAST_MAGIC, BROADCAST_SIZE
+from .shapes import ReplyShape
+
+__all__ = [
+    "Broadcast",
+    "Event",
+    "Expectation",
+    "Garbage",
+    "ParserState",
+    "Reply",
+    "ReplyFailed",
+    "ReplyParser",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Expectation:
+    """What the next reply looks like: one of ``echoes`` (none for unechoed commands), a body of
+    ``shape``, then ``trailer`` bytes (1 in echo mode, protocol.md §2.1)."""
+
+    echoes: tuple[bytes, ...]
+    shape: ReplyShape
+    trailer: int = 0
+
+    @property
+    def max_size(self) -> int:
+        return (len(self.echoes[0]) if self.echoes else 0) + self.shape.max_size + self.trailer
+
+
+@dataclass(frozen=True, slots=True)
+class Reply:
+    """A complete reply: the echo that matched (empty if none was expected), the body, the trailer."""
+
+    echo: bytes
+    data: bytes
+    trailer: bytes
+
+
+@dataclass(frozen=True, slots=True)
+class ReplyFailed:
+    """The expected reply can never complete (echo mismatch, overlong line). The expectation is gone."""
+
+    error: ProtocolError
+    received: bytes
+
+
+@dataclass(frozen=True, slots=True)
+class Broadcast:
+    """``IPRE`` + 9 name bytes + NUL: the robot announcing itself (or telling us it just reset)."""
+
+    name: str
+    raw: bytes
+
+
+@dataclass(frozen=True, slots=True)
+class Garbage:
+    """Bytes that belong to no reply and no broadcast."""
+
+    data: bytes
+
+
+Event = Reply | ReplyFailed | Broadcast | Garbage
+
+
+class ParserState(enum.Enum):
+    IDLE = "idle"
+    ECHO = "echo"
+    BODY = "body"
+    TRAILER = "trailer"
+
+
+def broadcast_name(raw: bytes) -> str:
+    """The name in a broadcast: the 9 name bytes with NULs removed and spaces stripped (Myro search())."""
+    return raw[4:13].replace(b"\x00", b"").decode("latin-1").strip()
+
+
+class ReplyParser:
+    """Reassembles replies from a byte stream, one expectation at a time.
+
+    The buffer never holds more than one broadcast or the current expectation's largest reply.
+    """
+
+    __slots__ = ("_body_length", "_buf", "_echo", "_expect", "_state", "_total_garbage")
+
+    def __init__(self) -> None:
+        self._buf = bytearray()
+        self._expect: Expectation | None = None
+        self._state = ParserState.IDLE
+        self._echo = b""
+        self._total_garbage = 0
+        self._body_length = 0
+
+    @property
+    def state(self) -> ParserState:
+        return self._state
+
+    @property
+    def buffered(self) -> int:
+        return len(self._buf)
+
+    @property
+    def garbage_bytes(self) -> int:
+        """How many bytes were reported as garbage since this parser was made."""
+        return self._total_garbage
+
+    def expect(self, expectation: Expectation) -> list[Event]:
+        """Announce the next reply. Legal only while idle. Bytes already buffered (a partial broadcast)
+        are re-examined against it, so the returned events must be handled like ``feed``'s."""
+        if self._state is not ParserState.IDLE:
+            raise RuntimeError(f"expect() while {self._state.value}: one reply at a time")
+        self._expect = expectation
+        self._echo = b""
+        self._state = ParserState.ECHO if expectation.echoes else ParserState.BODY
+        events: list[Event] = []
+        self._run(events)
+        return events
+
+    def cancel(self) -> bytes:
+        """Forget the expectation and the buffer (after the link's resync); return the discarded bytes."""
+        dropped = bytes(self._buf)
+        self._buf.clear()
+        self._expect = None
+        self._echo = b""
+        self._state = ParserState.IDLE
+        return dropped
+
+    def feed(self, data: bytes) -> list[Event]:
+        events: list[Event] = []
+        if data:
+            self._buf += data
+            self._run(events)
+        return events
+
+    # -- internals -------------------------------------------------------------------------------------
+
+    def _run(self, events: list[Event]) -> None:
+        while True:
+            state = self._state
+            if state is ParserState.IDLE:
+                self._idle(events)
+                return
+            if state is ParserState.ECHO:
+                if not self._read_echo(events):
+                    return
+            elif state is ParserState.BODY:
+                if not self._read_body(events):
+                    return
+            elif not self._read_trailer(events):
+                return
+
+    def _garbage(self, events: list[Event], data: bytes) -> None:
+        self._total_garbage += len(data)
+        if events and isinstance(events[-1], Garbage):
+            events[-1] = Garbage(events[-1].data + data)
+        else:
+            events.append(Garbage(data))
+
+    def _broadcast_at_start(self) -> bool | None:
+        """True: a whole broadcast starts the buffer; None: it may still become one; False: it cannot."""
+        buf = self._buf
+        n = min(len(buf), BROADCAST_SIZE)
+        if buf[: min(n, 4)] != BROADCAST_MAGIC[: min(n, 4)]:
+            return False
+        if n < BROADCAST_SIZE:
+            return None
+        return buf[BROADCAST_SIZE - 1] == 0
+
+    def _take_broadcast(self, events: list[Event]) -> None:
+        raw = bytes(self._buf[:BROADCAST_SIZE])
+        del self._buf[:BROADCAST_SIZE]
+        events.append(Broadcast(broadcast_name(raw), raw))
+
+    def _idle(self, events: list[Event]) -> None:
+        buf = self._buf
+        while buf:
+            found = self._broadcast_at_start()
+            if found is None:
+                return  # a possible broadcast prefix: wait for more bytes
+            if found:
+                self._take_broadcast(events)
+                continue
+            nxt = buf.find(b"I", 1)
+            cut = len(buf) if nxt < 0 else nxt
+            self._garbage(events, bytes(buf[:cut]))
+            del buf[:cut]
+
+    def _fail(self, events: list[Event], message: str, received: bytes) -> None:
+        self._expect = None
+        self._echo = b""
+        self._state = ParserState.IDLE
+        events.append(ReplyFailed(ProtocolError(message), received))
+
+    def _read_echo(self, events: list[Event]) -> bool:
+        exp = self._expect
+        assert exp is not None
+        buf = self._buf
+        size = len(exp.echoes[0])
+        head = bytes(buf[:size])
+        for echo in exp.echoes:
+            if echo.startswith(head):
+                if len(head) < size:
+                    # still a prefix of the echo; but "I" may also start a broadcast (GET_IR_ALL = 'I')
+                    return False
+                del buf[:size]
+                self._echo = echo
+                self._state = ParserState.BODY
+                return True
+        found = self._broadcast_at_start()
+        if found is None:
+            return False
+        if found:
+            self._take_broadcast(events)
+            return True
+        del buf[: len(head)]
+        self._fail(
+            events,
+            f"echo mismatch: expected {exp.echoes[0].hex(' ')}, got {head.hex(' ')}",
+            head,
+        )
+        return True
+
+    def _read_body(self, events: list[Event]) -> bool:
+        exp = self._expect
+        assert exp is not None
+        try:
+            length = exp.shape.complete_length(self._buf)
+        except ProtocolError as exc:
+            received = bytes(self._buf)
+            self._buf.clear()
+            self._expect = None
+            self._state = ParserState.IDLE
+            events.append(ReplyFailed(exc, received))
+            return True
+        if length is None:
+            return False
+        if exp.trailer:
+            self._state = ParserState.TRAILER
+            self._body_length = length
+            return True
+        data = bytes(self._buf[:length])
+        del self._buf[:length]
+        self._complete(events, data, b"")
+        return True
+
+    def _read_trailer(self, events: list[Event]) -> bool:
+        exp = self._expect
+        assert exp is not None
+        length = self._body_length
+        if len(self._buf) < length + exp.trailer:
+            return False
+        data = bytes(self._buf[:length])
+        trailer = bytes(self._buf[length : length + exp.trailer])
+        del self._buf[: length + exp.trailer]
+        self._complete(events, data, trailer)
+        return True
+
+    def _complete(self, events: list[Event], data: bytes, trailer: bytes) -> None:
+        events.append(Reply(self._echo, data, trailer))
+        self._expect = None
+        self._echo = b""
+        self._state = ParserState.IDLE
