@@ -1,0 +1,104 @@
+"""What a robot tells the application without being asked: broadcasts, resets, connection loss.
+
+Two ways to listen: ``robot.subscribe(callback)`` (returns an unsubscribe function) and
+``async for event in robot.events()``. Each ``events()`` iterator has its own bounded buffer (an anyio
+memory object stream); when a slow consumer lets it fill, newer events are dropped and counted, never
+queued without bound. Iterators end when the robot closes.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import AsyncIterator, Callable
+from dataclasses import dataclass
+
+import anyio
+from anyio.streams.memory import MemoryObjectSendStream
+
+from .errors import ScribblerError
+
+__all__ = ["BroadcastHeard", "ConnectionLost", "EventHub", "Reinitialized", "RobotEvent"]
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, slots=True)
+class BroadcastHeard:
+    """The robot sent its ``IPRE`` name broadcast while connected: it has just rebooted."""
+
+    port: str
+    name: str
+
+
+@dataclass(frozen=True, slots=True)
+class Reinitialized:
+    """The link set the robot up again (after a reset), so later commands behave as after connect."""
+
+    port: str
+    reason: str
+
+
+@dataclass(frozen=True, slots=True)
+class ConnectionLost:
+    """The link is gone; every pending command failed with ``error``."""
+
+    port: str
+    error: ScribblerError
+
+
+RobotEvent = BroadcastHeard | Reinitialized | ConnectionLost
+
+
+class EventHub:
+    """Fan-out of one robot's events to callbacks and bounded async iterators."""
+
+    def __init__(self, buffer: int) -> None:
+        self._buffer = buffer
+        self._callbacks: list[Callable[[RobotEvent], None]] = []
+        self._streams: set[MemoryObjectSendStream[RobotEvent]] = set()
+        self._closed = False
+        self.dropped = 0
+
+    def subscribe(self, callback: Callable[[RobotEvent], None]) -> Callable[[], None]:
+        self._callbacks.append(callback)
+
+        def unsubscribe() -> None:
+            if callback in self._callbacks:
+                self._callbacks.remove(callback)
+
+        return unsubscribe
+
+    def publish(self, event: RobotEvent) -> None:
+        for callback in list(self._callbacks):
+            try:
+                callback(event)
+            except Exception:
+                _log.exception("event callback %r failed", callback)
+        for stream in list(self._streams):
+            try:
+                stream.send_nowait(event)
+            except anyio.WouldBlock:
+                self.dropped += 1
+            except (anyio.BrokenResourceError, anyio.ClosedResourceError):
+                self._streams.discard(stream)
+
+    async def iterate(self) -> AsyncIterator[RobotEvent]:
+        send, receive = anyio.create_memory_object_stream[RobotEvent](self._buffer)
+        if self._closed:
+            send.close()
+        else:
+            self._streams.add(send)
+        try:
+            async with receive:
+                async for event in receive:
+                    yield event
+        finally:
+            self._streams.discard(send)
+            send.close()
+
+    def close(self) -> None:
+        self._closed = True
+        for stream in list(self._streams):
+            stream.close()
+        self._streams.clear()
+        self._callbacks.clear()

@@ -1,0 +1,426 @@
+"""The link: one worker task per robot owns the wire.
+
+Rules (GUIDE.md "The link"):
+
+1. Only the worker writes; only the parser consumes bytes. Callers enqueue a request and await its future.
+2. The parser's expectation is registered in the same synchronous step as the write.
+3. Once a command's first byte is written its whole reply is consumed, or the link resyncs, whatever
+   happens to the caller. A request whose caller gave up while it was queued is never written.
+4. The link's own deadline decides desync; a caller's timeout only ends that caller's wait.
+   Resync = write nothing, wait for a quiet line (bounded), discard, then one probe at most.
+5. ``CancelledError`` is never wrapped or swallowed.
+7. Connection lost: every pending and queued request fails at once with ``ConnectionLostError``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import enum
+import itertools
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Generic, TypeVar
+
+from .errors import CommandTimeoutError, ConnectionLostError, ProtocolError, ScribblerError
+from .options import RobotOptions
+from .protocol import commands as cmds
+from .protocol.codecs import ArgValue
+from .protocol.commands import Command, Target
+from .protocol.models import SensorReading
+from .protocol.parser import Broadcast, Event, Expectation, Garbage, Reply, ReplyFailed, ReplyParser
+
+__all__ = ["Link", "LinkStats", "Priority"]
+
+_log = logging.getLogger(__name__)
+TRACE = 5
+logging.addLevelName(TRACE, "TRACE")
+
+T = TypeVar("T")
+
+
+class Priority(enum.IntEnum):
+    URGENT = 0  # stop: overtakes everything still queued
+    NORMAL = 1
+    BACKGROUND = 2  # keepalive
+
+
+@dataclass(slots=True)
+class LinkStats:
+    """Counters of one link, for the demo, the benchmarks and diagnostics."""
+
+    exchanges: int = 0  # commands written to the wire
+    completed: int = 0  # replies matched to their command
+    bytes_out: int = 0
+    bytes_in: int = 0
+    timeouts: int = 0
+    protocol_errors: int = 0
+    resyncs: int = 0
+    broadcasts: int = 0
+    garbage_bytes: int = 0
+    dropped_before_write: int = 0  # requests whose caller gave up while they were queued
+
+
+@dataclass(eq=False, slots=True)
+class _Request(Generic[T]):
+    command: Command[T]
+    args: tuple[ArgValue, ...]
+    packet: bytes
+    future: asyncio.Future[T]
+    internal: bool = False  # the link's own probe
+
+
+@dataclass(eq=False, slots=True)
+class _Exchange:
+    request: _Request[Any]
+    done: asyncio.Future[Reply | ReplyFailed] = field(repr=False)
+
+
+class _PortLogger(logging.LoggerAdapter[logging.Logger]):
+    def process(self, msg: Any, kwargs: Any) -> tuple[Any, Any]:
+        return f"[{self.extra['port'] if self.extra else '?'}] {msg}", kwargs
+
+
+class Link(asyncio.Protocol):
+    """An asyncio Protocol plus the worker task that serialises one robot's commands."""
+
+    def __init__(
+        self,
+        port: str,
+        options: RobotOptions,
+        *,
+        on_broadcast: Callable[[Broadcast], None] | None = None,
+        on_sensors: Callable[[SensorReading], None] | None = None,
+        on_lost: Callable[[ConnectionLostError], None] | None = None,
+    ) -> None:
+        self.port = port
+        self.options = options
+        self.stats = LinkStats()
+        self.echo_mode = False  # the robot appends a trailer byte to every reply (protocol.md §2.1)
+        self.via_fluke = False  # SET_MOTORS echoes may be rewritten (protocol.md §2.3)
+        self.quiet_expected = False  # broadcasts and garbage are expected (connect, reset): not reported
+        self._on_broadcast = on_broadcast
+        self._on_sensors = on_sensors
+        self._on_lost = on_lost
+        self._log = _PortLogger(_log, {"port": port})
+        self._parser = ReplyParser()
+        self._queue: asyncio.PriorityQueue[tuple[int, int, _Request[Any]]] = asyncio.PriorityQueue()
+        self._seq = itertools.count()
+        self._transport: asyncio.Transport | None = None
+        self._worker: asyncio.Task[None] | None = None
+        self._current: _Exchange | None = None
+        self._lost: ConnectionLostError | None = None
+        self._closed = asyncio.get_running_loop().create_future()
+        self._last_rx = 0.0
+
+    # -- asyncio.Protocol ---------------------------------------------------------------------------
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        assert isinstance(transport, asyncio.Transport)
+        self._transport = transport
+        self._last_rx = asyncio.get_running_loop().time()
+        self._worker = asyncio.get_running_loop().create_task(self._run(), name=f"scribbler-link {self.port}")
+
+    def data_received(self, data: bytes) -> None:
+        self._last_rx = asyncio.get_running_loop().time()
+        self.stats.bytes_in += len(data)
+        if self._log.isEnabledFor(TRACE):
+            self._log.log(TRACE, "<- %s", data.hex(" "))
+        self._dispatch(self._parser.feed(data))
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        reason = "link closed" if exc is None else f"connection lost: {exc}"
+        self._fail_everything(ConnectionLostError(f"{self.port}: {reason}"), exc)
+
+    # -- public -------------------------------------------------------------------------------------
+
+    @property
+    def is_connected(self) -> bool:
+        return self._transport is not None and self._lost is None
+
+    @property
+    def pending(self) -> int:
+        """Requests queued or on the wire."""
+        return self._queue.qsize() + (1 if self._current is not None else 0)
+
+    def submit(
+        self, command: Command[T], *args: ArgValue, priority: Priority = Priority.NORMAL
+    ) -> asyncio.Future[T]:
+        """Queue ``command``; the future resolves with its decoded reply. Synchronous on purpose: a
+        caller in a ``finally`` (timed motion's stop) can enqueue without awaiting.
+
+        Raises ValueError for bad arguments and ConnectionLostError once the link is gone, before
+        anything is queued.
+        """
+        packet = command.encode(*args)
+        if self._lost is not None:
+            raise self._lost
+        if self._transport is None:
+            raise ConnectionLostError(f"{self.port}: not connected")
+        future: asyncio.Future[T] = asyncio.get_running_loop().create_future()
+        self._queue.put_nowait((priority, next(self._seq), _Request(command, args, packet, future)))
+        return future
+
+    async def request(
+        self, command: Command[T], *args: ArgValue, priority: Priority = Priority.NORMAL
+    ) -> T:
+        """Send ``command`` and wait for its reply. Cancelling the caller never desyncs the wire."""
+        return await self.submit(command, *args, priority=priority)
+
+    async def drain(self, *, settle: float = 0.0) -> bytes:
+        """Wait until the line is quiet (at least ``settle`` seconds from now), then discard what the
+        parser holds. Used at connect and after a reset; runs between exchanges on the worker's terms
+        because nothing else is written meanwhile only if the caller holds the queue (connect does)."""
+        loop = asyncio.get_running_loop()
+        start = loop.time()
+        self.quiet_expected = True
+        try:
+            if settle:
+                await asyncio.sleep(settle)
+            quiet = await self._wait_quiet(self.options.drain_max - (loop.time() - start))
+            if not quiet:
+                self._log.warning("line still busy after %.1f s of draining", self.options.drain_max)
+            return self._parser.cancel()
+        finally:
+            self.quiet_expected = False
+
+    async def close(self) -> None:
+        """Close the port; pending requests fail with ConnectionLostError. Bounded by close_timeout."""
+        transport = self._transport
+        if transport is not None and self._lost is None:
+            transport.close()
+            try:
+                async with asyncio.timeout(self.options.close_timeout):
+                    await asyncio.shield(self._closed)
+            except TimeoutError:
+                self._log.warning("port did not close in %.1f s; aborting", self.options.close_timeout)
+                transport.abort()
+                self.connection_lost(None)
+        elif self._lost is None:
+            self._fail_everything(ConnectionLostError(f"{self.port}: link closed"), None)
+        worker = self._worker
+        if worker is not None and not worker.done():
+            worker.cancel()
+            await asyncio.gather(worker, return_exceptions=True)
+
+    async def wait_closed(self) -> None:
+        await asyncio.shield(self._closed)
+
+    # -- worker -------------------------------------------------------------------------------------
+
+    async def _run(self) -> None:
+        try:
+            while True:
+                _, _, request = await self._queue.get()
+                if request.future.done():
+                    self.stats.dropped_before_write += 1  # its caller gave up: nothing written
+                    continue
+                await self._exchange(request)
+        except ScribblerError as exc:  # the link gave up (resync failed)
+            self._abort(exc)
+        except asyncio.CancelledError:
+            raise
+        except Exception as exc:  # a bug: never leave callers hanging
+            self._log.exception("link worker crashed")
+            self._abort(exc)
+
+    def _abort(self, exc: BaseException) -> None:
+        lost = ConnectionLostError(f"{self.port}: link abandoned: {exc}")
+        lost.__cause__ = exc
+        transport = self._transport
+        self._fail_everything(lost, None)
+        if transport is not None:
+            transport.abort()
+
+    def _expectation(self, request: _Request[Any]) -> Expectation:
+        command = request.command
+        echo_mode = self.echo_mode
+        if command.sets_echo_mode:
+            echo_mode = bool(request.args[0])  # the reply already follows the new mode (protocol.md §3.1)
+        trailer = 1 if echo_mode and command.target is Target.ROBOT and not command.resets_robot else 0
+        return Expectation(
+            command.echo_candidates(request.packet, via_fluke=self.via_fluke), command.reply.shape, trailer
+        )
+
+    def _deadline(self, request: _Request[Any], expectation: Expectation) -> float:
+        command = request.command
+        wire = (len(request.packet) + expectation.max_size) * 10 / self.options.baudrate
+        delay = command.reply_delay(command.args_by_name(request.args))
+        return self.options.reply_timeout + delay + wire
+
+    async def _exchange(self, request: _Request[Any]) -> None:
+        transport = self._transport
+        assert transport is not None
+        command = request.command
+        expectation = self._expectation(request)
+        loop = asyncio.get_running_loop()
+        exchange = _Exchange(request, loop.create_future())
+        # expectation registered and bytes written in one synchronous step (GUIDE.md, link rule 2)
+        self._current = exchange
+        early = self._parser.expect(expectation)
+        transport.write(request.packet)
+        self.stats.exchanges += 1
+        self.stats.bytes_out += len(request.packet)
+        if self._log.isEnabledFor(TRACE):
+            self._log.log(TRACE, "-> %s %s", command.name, request.packet.hex(" "))
+        self._dispatch(early)
+        try:
+            if command.resets_robot:
+                await self._finish_reset(exchange)
+                return
+            try:
+                async with asyncio.timeout(self._deadline(request, expectation)):
+                    outcome = await exchange.done
+            except TimeoutError:
+                self.stats.timeouts += 1
+                self._settle(
+                    request,
+                    CommandTimeoutError(
+                        f"{self.port}: no complete reply to {command.name} within "
+                        f"{self._deadline(request, expectation):.2f} s"
+                    ),
+                )
+                await self._resync(f"{command.name} timed out")
+                return
+            if isinstance(outcome, ReplyFailed):
+                self.stats.protocol_errors += 1
+                error = ProtocolError(f"{self.port}: {command.name}: {outcome.error}")
+                error.__cause__ = outcome.error
+                self._settle(request, error)
+                await self._resync(str(outcome.error))
+                return
+            try:
+                value = self._decode(request, outcome)
+            except ProtocolError as exc:
+                self.stats.protocol_errors += 1
+                self._settle(request, exc)
+                await self._resync(str(exc))
+                return
+            self.stats.completed += 1
+            if command.sets_echo_mode:
+                self.echo_mode = bool(request.args[0])
+            self._settle(request, None, value)
+        finally:
+            self._current = None
+
+    def _decode(self, request: _Request[Any], reply: Reply) -> Any:
+        command = request.command
+        if reply.trailer:
+            allowed = {int(command.opcode)}
+            if reply.data:
+                allowed.add(reply.data[0])  # Scribbler 1 name/pass/data reads (protocol.md §2.1)
+            if reply.trailer[0] not in allowed:
+                raise ProtocolError(
+                    f"{self.port}: {command.name}: echo-mode trailer {reply.trailer.hex()} is neither the "
+                    "command nor the first data byte"
+                )
+        try:
+            value = command.reply.decode(reply.data)
+        except ProtocolError as exc:
+            raise ProtocolError(f"{self.port}: {command.name}: {exc}") from exc
+        if command.updates_sensors and self._on_sensors is not None:
+            self._on_sensors(value)
+        return value
+
+    def _settle(self, request: _Request[Any], error: BaseException | None, value: Any = None) -> None:
+        if request.future.done():
+            if error is not None:
+                self._log.debug("%s failed after its caller left: %s", request.command.name, error)
+            return
+        if error is not None:
+            request.future.set_exception(error)
+        else:
+            request.future.set_result(value)
+
+    async def _finish_reset(self, exchange: _Exchange) -> None:
+        # SOFT_RESET: the robot echoes (S2 only partly) and reboots; broadcasts or a chirp may follow.
+        await self.drain(settle=self.options.reset_settle)
+        self.stats.completed += 1
+        self._settle(exchange.request, None, None)
+
+    async def _wait_quiet(self, budget: float) -> bool:
+        loop = asyncio.get_running_loop()
+        give_up = loop.time() + max(budget, 0.0)
+        quiet = self.options.quiet_period
+        while True:
+            now = loop.time()
+            silent_for = now - self._last_rx
+            if silent_for >= quiet:
+                return True
+            if now >= give_up:
+                return False
+            await asyncio.sleep(min(quiet - silent_for, give_up - now) + 0.001)
+
+    async def _resync(self, reason: str) -> None:
+        """Write nothing, wait for a quiet line, discard; then one probe proves we are in sync."""
+        self.stats.resyncs += 1
+        self._log.warning("resync after %s", reason)
+        self.quiet_expected = True
+        try:
+            quiet = await self._wait_quiet(self.options.resync_max)
+            dropped = self._parser.cancel()
+        finally:
+            self.quiet_expected = False
+        if dropped:
+            self._log.debug("resync discarded %d bytes: %s", len(dropped), dropped[:32].hex(" "))
+        if not quiet:
+            raise ConnectionLostError(
+                f"{self.port}: the line did not go quiet within {self.options.resync_max:g} s"
+            )
+        if not self.options.resync_probe:
+            return
+        future: asyncio.Future[Any] = asyncio.get_running_loop().create_future()
+        probe = _Request(cmds.GET_ALL, (), cmds.GET_ALL.encode(), future, internal=True)
+        await self._exchange(probe)
+        if future.exception() is not None:
+            raise ConnectionLostError(f"{self.port}: no answer to the resync probe") from future.exception()
+
+    # -- dispatch -----------------------------------------------------------------------------------
+
+    def _dispatch(self, events: list[Event]) -> None:
+        for event in events:
+            if isinstance(event, Reply | ReplyFailed):
+                current = self._current
+                if current is not None and not current.done.done():
+                    current.done.set_result(event)
+                else:
+                    self._log.debug("reply with no command waiting: %s", event)
+            elif isinstance(event, Broadcast):
+                self.stats.broadcasts += 1
+                self._log.debug("broadcast from %r", event.name)
+                if self._on_broadcast is not None and not self.quiet_expected:
+                    try:
+                        self._on_broadcast(event)
+                    except Exception:
+                        self._log.exception("broadcast listener failed")
+            elif isinstance(event, Garbage):
+                self.stats.garbage_bytes += len(event.data)
+                level = logging.DEBUG if self.quiet_expected else logging.WARNING
+                if self._log.isEnabledFor(level):
+                    self._log.log(level, "ignored %d stray bytes: %s", len(event.data), event.data[:32].hex(" "))
+
+    def _fail_everything(self, error: ConnectionLostError, cause: BaseException | None) -> None:
+        if self._lost is not None:
+            return
+        if cause is not None:
+            error.__cause__ = cause
+        self._lost = error
+        self._transport = None
+        current = self._current
+        if current is not None:
+            self._settle(current.request, error)
+            if not current.done.done():
+                current.done.cancel()
+        while not self._queue.empty():
+            _, _, request = self._queue.get_nowait()
+            self._settle(request, error)
+        worker = self._worker
+        if worker is not None and not worker.done() and worker is not asyncio.current_task():
+            worker.cancel()
+        if not self._closed.done():
+            self._closed.set_result(None)
+        if self._on_lost is not None:
+            try:
+                self._on_lost(error)
+            except Exception:
+                self._log.exception("connection-lost listener failed")

@@ -1,0 +1,126 @@
+"""The only module that knows the serial library.
+
+Opens a device path (``/dev/rfcomm0``, ``/dev/cu.Fluke2-0214-Fluke2``, ``COM5``) or any pyserial URL such
+as ``socket://127.0.0.1:PORT`` as an asyncio transport, without blocking the event loop: the port is always
+opened in a worker thread. The default backend is pyserial-asyncio-fast; the original pyserial-asyncio
+also works (``backend="classic"``), and we still open the port off the loop for it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import functools
+import importlib.util
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TypeVar, cast
+
+import anyio
+import serial
+import serial.tools.list_ports
+
+from .errors import ScribblerError
+from .options import Backend
+
+__all__ = ["PortInfo", "PortOpenError", "available_backends", "list_port_infos", "open_serial"]
+
+P = TypeVar("P", bound=asyncio.Protocol)
+
+
+class PortOpenError(ScribblerError, ConnectionError):
+    """The port could not be opened (missing, busy, permission denied, nothing listening)."""
+
+
+def available_backends() -> list[Backend]:
+    found: list[Backend] = []
+    if importlib.util.find_spec("serial_asyncio_fast") is not None:
+        found.append("fast")
+    if importlib.util.find_spec("serial_asyncio") is not None:
+        found.append("classic")
+    return found
+
+
+def _pick_backend(backend: Backend | None) -> Backend:
+    found = available_backends()
+    if backend is None:
+        if not found:
+            raise ScribblerError("install pyserial-asyncio-fast (or pyserial-asyncio) to open serial ports")
+        return found[0]
+    if backend not in found:
+        package = "pyserial-asyncio-fast" if backend == "fast" else "pyserial-asyncio"
+        raise ScribblerError(f"backend {backend!r} needs the {package} package")
+    return backend
+
+
+async def open_serial(
+    port: str,
+    protocol_factory: Callable[[], P],
+    *,
+    baudrate: int = 38400,
+    backend: Backend | None = None,
+    open_timeout: float = 5.0,
+) -> tuple[asyncio.Transport, P]:
+    """Open ``port`` at 38400 8N1 (protocol.md §1) and connect ``protocol_factory()`` to it."""
+    chosen = _pick_backend(backend)
+    loop = asyncio.get_running_loop()
+    try:
+        async with asyncio.timeout(open_timeout):
+            if chosen == "fast":
+                import serial_asyncio_fast
+
+                transport, protocol = await serial_asyncio_fast.create_serial_connection(
+                    loop, protocol_factory, port, baudrate=baudrate
+                )
+            else:
+                import serial_asyncio  # type: ignore[import-untyped]
+
+                # pyserial-asyncio 0.6 would open the port on the event loop; open it in a thread instead
+                opener = functools.partial(serial.serial_for_url, port, baudrate=baudrate)
+                instance = await loop.run_in_executor(None, opener)
+                protocol = protocol_factory()
+                transport = serial_asyncio.SerialTransport(loop, protocol, instance)
+    except TimeoutError:
+        raise PortOpenError(f"{port}: opening the port took longer than {open_timeout:g} s") from None
+    except (serial.SerialException, OSError, ValueError) as exc:
+        raise PortOpenError(f"{port}: cannot open: {exc}") from exc
+    assert isinstance(transport, asyncio.Transport)
+    return transport, cast(P, protocol)
+
+
+@dataclass(frozen=True, slots=True)
+class PortInfo:
+    """A serial port the operating system lists."""
+
+    device: str
+    description: str
+    hwid: str
+
+
+def _candidate(device: str) -> bool:
+    if sys.platform == "darwin":
+        return device.startswith("/dev/cu.")  # never tty.*: opening it waits for carrier
+    if sys.platform.startswith("win"):
+        return device.upper().startswith("COM")
+    name = device.rsplit("/", 1)[-1]
+    return name.startswith(("rfcomm", "ttyUSB", "ttyACM"))
+
+
+def _list_sync(all_ports: bool) -> list[PortInfo]:
+    ports = [
+        PortInfo(p.device, p.description or "", p.hwid or "") for p in serial.tools.list_ports.comports()
+    ]
+    if sys.platform.startswith("linux"):
+        # rfcomm devices bound with `rfcomm bind` are not always listed by comports()
+        import glob
+
+        known = {p.device for p in ports}
+        ports += [PortInfo(d, "Bluetooth RFCOMM", "") for d in sorted(glob.glob("/dev/rfcomm*")) if d not in known]
+    if not all_ports:
+        ports = [p for p in ports if _candidate(p.device)]
+    return sorted(ports, key=lambda p: p.device)
+
+
+async def list_port_infos(*, all_ports: bool = False) -> list[PortInfo]:
+    """Serial ports a robot may be on, listed off the event loop (Windows enumeration can block)."""
+    return await anyio.to_thread.run_sync(_list_sync, all_ports)

@@ -1,0 +1,69 @@
+"""Shared fixtures: a leak guard for every test, and emulated robots on real ptys and TCP sockets."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import AsyncIterator
+from dataclasses import dataclass
+
+import pytest
+
+from scribbler_aio import RobotOptions
+from scribbler_aio.transport import available_backends
+
+
+@pytest.fixture(autouse=True)
+async def no_leaked_tasks() -> AsyncIterator[None]:
+    """Fail a test that leaves tasks running on the loop (links, workers, emulators)."""
+    before = set(asyncio.all_tasks())
+    yield
+    current = asyncio.current_task()
+    leftover: set[asyncio.Task[object]] = set()
+    for _ in range(20):  # let tasks that are already finishing run to their end
+        leftover = {t for t in asyncio.all_tasks() - before if t is not current and not t.done()}
+        if not leftover:
+            break
+        await asyncio.sleep(0)
+    for task in leftover:
+        task.cancel()
+    assert not leftover, f"test leaked tasks: {leftover}"
+
+
+# small timings keep fault tests fast; real robots use the defaults
+FAST = RobotOptions(
+    reply_timeout=0.5, quiet_period=0.03, drain_max=0.3, resync_max=1.0, reset_settle=0.05,
+    connect_timeout=5.0, close_timeout=1.0,
+)
+
+BACKENDS = available_backends()
+
+
+@dataclass(frozen=True)
+class Mode:
+    robot: str = "scribbler"
+    fluke: bool = False
+    echo_mode: bool = False
+    broadcast: bool = False
+
+    @property
+    def id(self) -> str:
+        parts = ["s1" if self.robot == "scribbler" else "s2"]
+        if self.fluke:
+            parts.append("fluke")
+        if self.echo_mode:
+            parts.append("echo")
+        if self.broadcast:
+            parts.append("bcast")
+        return "-".join(parts)
+
+
+MODES = [
+    Mode(),
+    Mode(robot="scribbler2"),
+    Mode(fluke=True),
+    Mode(robot="scribbler2", fluke=True),
+    Mode(echo_mode=True),
+    Mode(robot="scribbler2", echo_mode=True),
+    Mode(broadcast=True),
+    Mode(fluke=True, broadcast=True, echo_mode=True),
+]
