@@ -111,6 +111,7 @@ class Link(asyncio.Protocol):
         self._current: _Exchange | None = None
         self._lost: ConnectionLostError | None = None
         self._closed = asyncio.get_running_loop().create_future()
+        self._made = asyncio.get_running_loop().create_future()
         self._last_rx = 0.0
 
     # -- asyncio.Protocol ---------------------------------------------------------------------------
@@ -120,6 +121,8 @@ class Link(asyncio.Protocol):
         self._transport = transport
         self._last_rx = asyncio.get_running_loop().time()
         self._worker = asyncio.get_running_loop().create_task(self._run(), name=f"scribbler-link {self.port}")
+        if not self._made.done():
+            self._made.set_result(None)
 
     def data_received(self, data: bytes) -> None:
         self._last_rx = asyncio.get_running_loop().time()
@@ -203,6 +206,10 @@ class Link(asyncio.Protocol):
             worker.cancel()
             await asyncio.gather(worker, return_exceptions=True)
 
+    async def wait_connected(self) -> None:
+        """Return once the transport has called ``connection_made`` (backends call it soon after opening)."""
+        await asyncio.shield(self._made)
+
     async def wait_closed(self) -> None:
         await asyncio.shield(self._closed)
 
@@ -225,8 +232,11 @@ class Link(asyncio.Protocol):
             self._abort(exc)
 
     def _abort(self, exc: BaseException) -> None:
-        lost = ConnectionLostError(f"{self.port}: link abandoned: {exc}")
-        lost.__cause__ = exc
+        if isinstance(exc, ConnectionLostError):
+            lost = exc
+        else:
+            lost = ConnectionLostError(f"{self.port}: link worker failed: {exc!r}")
+            lost.__cause__ = exc
         transport = self._transport
         self._fail_everything(lost, None)
         if transport is not None:
@@ -280,21 +290,21 @@ class Link(asyncio.Protocol):
                         f"{self._deadline(request, expectation):.2f} s"
                     ),
                 )
-                await self._resync(f"{command.name} timed out")
+                await self._recover(request, f"{command.name} timed out")
                 return
             if isinstance(outcome, ReplyFailed):
                 self.stats.protocol_errors += 1
                 error = ProtocolError(f"{self.port}: {command.name}: {outcome.error}")
                 error.__cause__ = outcome.error
                 self._settle(request, error)
-                await self._resync(str(outcome.error))
+                await self._recover(request, str(outcome.error))
                 return
             try:
                 value = self._decode(request, outcome)
             except ProtocolError as exc:
                 self.stats.protocol_errors += 1
                 self._settle(request, exc)
-                await self._resync(str(exc))
+                await self._recover(request, str(exc))
                 return
             self.stats.completed += 1
             if command.sets_echo_mode:
@@ -351,6 +361,10 @@ class Link(asyncio.Protocol):
                 return False
             await asyncio.sleep(min(quiet - silent_for, give_up - now) + 0.001)
 
+    async def _recover(self, request: _Request[Any], reason: str) -> None:
+        if not request.internal:  # a failed probe does not probe again: _resync gives up instead
+            await self._resync(reason)
+
     async def _resync(self, reason: str) -> None:
         """Write nothing, wait for a quiet line, discard; then one probe proves we are in sync."""
         self.stats.resyncs += 1
@@ -372,8 +386,9 @@ class Link(asyncio.Protocol):
         future: asyncio.Future[Any] = asyncio.get_running_loop().create_future()
         probe = _Request(cmds.GET_ALL, (), cmds.GET_ALL.encode(), future, internal=True)
         await self._exchange(probe)
-        if future.exception() is not None:
-            raise ConnectionLostError(f"{self.port}: no answer to the resync probe") from future.exception()
+        failure = future.exception()
+        if failure is not None:
+            raise ConnectionLostError(f"{self.port}: no valid answer to the resync probe") from failure
 
     # -- dispatch -----------------------------------------------------------------------------------
 

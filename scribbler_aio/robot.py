@@ -118,6 +118,7 @@ class Robot:
                     open_timeout=opts.open_timeout,
                 )
                 self._link = link
+                await link.wait_connected()
                 await link.drain()
                 await self._initialize()
         except TimeoutError as exc:
@@ -129,8 +130,9 @@ class Robot:
             ) from None
         except ScribblerError as exc:
             await self._abandon()
-            if isinstance(exc, ConnectionLostError | ProtocolError):
-                raise type(exc)(f"{self.port}: connecting failed: {exc}") from exc
+            if isinstance(exc, ConnectionLostError | ProtocolError | CommandTimeoutError):
+                detail = str(exc).removeprefix(f"{self.port}: ")
+                raise type(exc)(f"{self.port}: no working Scribbler here: {detail}") from exc
             raise
         except BaseException:
             await self._abandon()

@@ -226,13 +226,24 @@ class ReplyParser:
         if found:
             self._take_broadcast(events)
             return True
-        del buf[: len(head)]
-        self._fail(
-            events,
-            f"echo mismatch: expected {exp.echoes[0].hex(' ')}, got {head.hex(' ')}",
-            head,
-        )
+        # Consume exactly the bytes up to the first one that can start neither the echo nor a broadcast,
+        # so the outcome does not depend on how the stream was chunked.
+        cut = self._first_impossible(head, exp.echoes)
+        bad = bytes(buf[:cut])
+        del buf[:cut]
+        self._fail(events, f"echo mismatch: expected {exp.echoes[0].hex(' ')}, got {bad.hex(' ')}", bad)
         return True
+
+    @staticmethod
+    def _first_impossible(head: bytes, echoes: tuple[bytes, ...]) -> int:
+        for k in range(1, len(head) + 1):
+            part = head[:k]
+            if any(echo.startswith(part) for echo in echoes):
+                continue
+            if part[:4] == BROADCAST_MAGIC[: min(k, 4)] and (k < BROADCAST_SIZE or part[-1] == 0):
+                continue
+            return k
+        return len(head)
 
     def _read_body(self, events: list[Event]) -> bool:
         exp = self._expect
@@ -240,8 +251,9 @@ class ReplyParser:
         try:
             length = exp.shape.complete_length(self._buf)
         except ProtocolError as exc:
-            received = bytes(self._buf)
-            self._buf.clear()
+            # an overlong body: drop exactly its bound, whatever the chunking
+            received = bytes(self._buf[: exp.shape.max_size])
+            del self._buf[: exp.shape.max_size]
             self._expect = None
             self._state = ParserState.IDLE
             events.append(ReplyFailed(exc, received))
