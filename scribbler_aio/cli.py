@@ -31,8 +31,10 @@ def sensor_table(reading: SensorReading) -> str:
         ("stall", "", str(reading.stall), ""),
     ]
     widths = [max(len(row[i]) for row in rows) for i in range(4)]
-    lines = ["  " + "  ".join(cell.rjust(widths[i]) if i else cell.ljust(widths[i]) for i, cell in enumerate(row))
-             for row in rows]
+    lines = [
+        "  " + "  ".join(cell.rjust(widths[i]) if i else cell.ljust(widths[i]) for i, cell in enumerate(row))
+        for row in rows
+    ]
     return "\n".join(lines)
 
 
@@ -92,7 +94,9 @@ async def _info(port: str | None, robot_kind: str, fluke: bool, out: TextIO) -> 
 async def _ports(show_all: bool, out: TextIO) -> None:
     ports = await list_port_infos(all_ports=show_all)
     if not ports:
-        print("No candidate serial ports found (pair the robot over Bluetooth first; see the README).", file=out)
+        print(
+            "No candidate serial ports found (pair the robot over Bluetooth first; see the README).", file=out
+        )
     for p in ports:
         print(f"{p.device}\t{p.description}", file=out)
 
@@ -100,12 +104,18 @@ async def _ports(show_all: bool, out: TextIO) -> None:
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="scribbler-aio", description="Talk to a Scribbler robot.")
     sub = parser.add_subparsers(dest="command", required=True)
-    for name, text in (("demo", "connect, drive a short pattern, beep, show sensors"),
-                       ("info", "connect and show what the robot reports")):
+    for name, text in (
+        ("demo", "connect, drive a short pattern, beep, show sensors"),
+        ("info", "connect and show what the robot reports"),
+    ):
         p = sub.add_parser(name, help=text)
         p.add_argument("--port", help="serial port or socket://host:port (default: the built-in emulator)")
-        p.add_argument("--robot", choices=["scribbler", "scribbler2"], default="scribbler",
-                       help="emulated robot model when no --port is given")
+        p.add_argument(
+            "--robot",
+            choices=["scribbler", "scribbler2"],
+            default="scribbler",
+            help="emulated robot model when no --port is given",
+        )
         p.add_argument("--fluke", action="store_true", help="emulate a Fluke dongle too")
     p = sub.add_parser("ports", help="list serial ports a robot may be on")
     p.add_argument("--all", action="store_true", help="list every serial port")

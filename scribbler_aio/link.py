@@ -164,9 +164,7 @@ class Link(asyncio.Protocol):
         self._queue.put_nowait((priority, next(self._seq), _Request(command, args, packet, future)))
         return future
 
-    async def request(
-        self, command: Command[T], *args: ArgValue, priority: Priority = Priority.NORMAL
-    ) -> T:
+    async def request(self, command: Command[T], *args: ArgValue, priority: Priority = Priority.NORMAL) -> T:
         """Send ``command`` and wait for its reply. Cancelling the caller never desyncs the wire."""
         return await self.submit(command, *args, priority=priority)
 
@@ -412,7 +410,9 @@ class Link(asyncio.Protocol):
                 self.stats.garbage_bytes += len(event.data)
                 level = logging.DEBUG if self.quiet_expected else logging.WARNING
                 if self._log.isEnabledFor(level):
-                    self._log.log(level, "ignored %d stray bytes: %s", len(event.data), event.data[:32].hex(" "))
+                    self._log.log(
+                        level, "ignored %d stray bytes: %s", len(event.data), event.data[:32].hex(" ")
+                    )
 
     def _fail_everything(self, error: ConnectionLostError, cause: BaseException | None) -> None:
         if self._lost is not None:

@@ -35,8 +35,14 @@ class RobotOptions:
 
     def __post_init__(self) -> None:
         for name in (
-            "open_timeout", "connect_timeout", "reply_timeout", "quiet_period", "drain_max",
-            "resync_max", "reset_settle", "close_timeout",
+            "open_timeout",
+            "connect_timeout",
+            "reply_timeout",
+            "quiet_period",
+            "drain_max",
+            "resync_max",
+            "reset_settle",
+            "close_timeout",
         ):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be > 0")

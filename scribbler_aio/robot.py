@@ -40,7 +40,9 @@ _LEDS: dict[str, tuple[Command[Any], Command[Any]]] = {
     "all": (cmds.SET_LED_ALL_ON, cmds.SET_LED_ALL_OFF),
 }
 _LIGHT: dict[str, Command[int]] = {
-    "left": cmds.GET_LIGHT_LEFT, "center": cmds.GET_LIGHT_CENTER, "right": cmds.GET_LIGHT_RIGHT,
+    "left": cmds.GET_LIGHT_LEFT,
+    "center": cmds.GET_LIGHT_CENTER,
+    "right": cmds.GET_LIGHT_RIGHT,
 }
 _IR: dict[str, Command[int]] = {"left": cmds.GET_IR_LEFT, "right": cmds.GET_IR_RIGHT}
 _LINE: dict[str, Command[int]] = {"left": cmds.GET_LINE_LEFT, "right": cmds.GET_LINE_RIGHT}
@@ -114,7 +116,10 @@ class Robot:
         try:
             async with asyncio.timeout(opts.connect_timeout):
                 _, link = await open_serial(
-                    self.port, self._new_link, baudrate=opts.baudrate, backend=opts.backend,
+                    self.port,
+                    self._new_link,
+                    baudrate=opts.baudrate,
+                    backend=opts.backend,
                     open_timeout=opts.open_timeout,
                 )
                 self._link = link
@@ -145,7 +150,10 @@ class Robot:
 
     def _new_link(self) -> Link:
         return Link(
-            self.port, self.options, on_broadcast=self._broadcast_heard, on_sensors=self._sensors_seen,
+            self.port,
+            self.options,
+            on_broadcast=self._broadcast_heard,
+            on_sensors=self._sensors_seen,
             on_lost=self._lost,
         )
 
@@ -353,7 +361,9 @@ class Robot:
         await self._require_link().request(on_cmd if on else off_cmd)
 
     async def set_leds(self, left: bool, center: bool, right: bool) -> None:
-        await self._require_link().request(cmds.SET_LED_ALL, int(bool(left)), int(bool(center)), int(bool(right)))
+        await self._require_link().request(
+            cmds.SET_LED_ALL, int(bool(left)), int(bool(center)), int(bool(right))
+        )
 
     async def set_volume(self, on: bool) -> None:
         """Speaker on (SET_LOUD) or off (SET_QUIET); persisted by the robot."""

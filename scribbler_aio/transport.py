@@ -115,7 +115,9 @@ def _list_sync(all_ports: bool) -> list[PortInfo]:
         import glob
 
         known = {p.device for p in ports}
-        ports += [PortInfo(d, "Bluetooth RFCOMM", "") for d in sorted(glob.glob("/dev/rfcomm*")) if d not in known]
+        ports += [
+            PortInfo(d, "Bluetooth RFCOMM", "") for d in sorted(glob.glob("/dev/rfcomm*")) if d not in known
+        ]
     if not all_ports:
         ports = [p for p in ports if _candidate(p.device)]
     return sorted(ports, key=lambda p: p.device)

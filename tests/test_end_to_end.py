@@ -31,7 +31,7 @@ TRANSPORTS = [(kind, backend) for kind in ("pty", "tcp") for backend in BACKENDS
 async def wait_for(condition: Callable[[], bool], timeout: float = 3.0) -> None:
     """Wait until ``condition()`` holds (polling the emulator's state), failing after ``timeout``."""
     async with asyncio.timeout(timeout):
-        while not condition():
+        while not condition():  # noqa: ASYNC110 - the emulator's state has no event to wait on
             await asyncio.sleep(0.005)
 
 
@@ -47,8 +47,13 @@ async def connected(
     mode: Mode, kind: str = "pty", backend: str | None = None, **options: object
 ) -> AsyncIterator[tuple[Robot, Emulator]]:
     emu = Emulator(
-        EmulatorConfig(robot=mode.robot, fluke=mode.fluke, echo_mode=mode.echo_mode, broadcast=mode.broadcast,
-                       broadcast_interval=0.05)
+        EmulatorConfig(
+            robot=mode.robot,
+            fluke=mode.fluke,
+            echo_mode=mode.echo_mode,
+            broadcast=mode.broadcast,
+            broadcast_interval=0.05,
+        )
     )
     opts = dataclasses.replace(FAST, backend=backend, **options)  # type: ignore[arg-type]
     async with serving(emu, kind) as port, scribbler_aio.connect(port, options=opts) as robot:
@@ -80,7 +85,8 @@ async def test_connect_and_use_every_command(mode: Mode, kind: str, backend: str
         assert (await robot.get_line("left"), await robot.get_line("right")) == (0, 1)
         assert await robot.get_stall() == 0
         in_pins, out_pins = await robot.get_state()
-        assert 0 <= in_pins <= 255 and 0 <= out_pins <= 255
+        assert 0 <= in_pins <= 255
+        assert 0 <= out_pins <= 255
 
         await robot.motors(0.5, 0.0)  # packet [109, right=100, left=150]
         # a fluke-forward Fluke rewrites it to [109, 200 - left, 200 - right] (protocol.md §2.3)
@@ -111,7 +117,8 @@ async def test_connect_and_use_every_command(mode: Mode, kind: str, backend: str
         info = await robot.get_info()
         assert info.robot == expected_robot
         assert await robot.execute(commands.GET_LIGHT_CENTER) == 4754
-        assert robot.stats.timeouts == 0 and robot.stats.protocol_errors == 0
+        assert robot.stats.timeouts == 0
+        assert robot.stats.protocol_errors == 0
 
 
 @pytest.mark.parametrize("mode", MODES[:4], ids=[m.id for m in MODES[:4]])
@@ -137,19 +144,26 @@ async def test_fifty_concurrent_tasks_each_get_their_own_reply() -> None:
         for i in range(50):
             which = i % 7
             if which == 0:
-                calls.append(robot.get_light("left")); expected.append(11)
+                calls.append(robot.get_light("left"))
+                expected.append(11)
             elif which == 1:
-                calls.append(robot.get_light("right")); expected.append(33)
+                calls.append(robot.get_light("right"))
+                expected.append(33)
             elif which == 2:
-                calls.append(robot.get_ir()); expected.append((0, 1))
+                calls.append(robot.get_ir())
+                expected.append((0, 1))
             elif which == 3:
-                calls.append(robot.get_name()); expected.append("Scribby")
+                calls.append(robot.get_name())
+                expected.append("Scribby")
             elif which == 4:
-                calls.append(robot.get_data()); expected.append(bytes([9, 8, 7, 6, 5, 4, 3, 2]))
+                calls.append(robot.get_data())
+                expected.append(bytes([9, 8, 7, 6, 5, 4, 3, 2]))
             elif which == 5:
-                calls.append(robot.get_all()); expected.append(emu.state.sensors)
+                calls.append(robot.get_all())
+                expected.append(emu.state.sensors)
             else:
-                calls.append(robot.get_line("left")); expected.append(1)
+                calls.append(robot.get_line("left"))
+                expected.append(1)
         results = await asyncio.gather(*(asyncio.create_task(c) for c in calls))
         assert results == expected
 

@@ -180,9 +180,7 @@ def _robot_get(name: str, reply: ReplyCodec[T], summary: str) -> Command[T]:
     return Command(name, Opcode[name], reply, idempotent=True, summary=summary)
 
 
-def _robot_set(
-    name: str, summary: str, *params: Param, idempotent: bool = True
-) -> Command[Any]:
+def _robot_set(name: str, summary: str, *params: Param, idempotent: bool = True) -> Command[Any]:
     return Command(name, Opcode[name], SENSOR_BLOCK, params, idempotent=idempotent, summary=summary)
 
 
@@ -190,7 +188,11 @@ _CHARS8 = Param("chars", 8, raw=True)
 _BIT = 1
 
 SOFT_RESET: Command[None] = Command(
-    "SOFT_RESET", Opcode.SOFT_RESET, NOTHING, echoed=False, resets_robot=True,
+    "SOFT_RESET",
+    Opcode.SOFT_RESET,
+    NOTHING,
+    echoed=False,
+    resets_robot=True,
     summary="reboot the robot (broadcast resumes only if enabled in EEPROM)",
 )
 GET_ALL: Command[Any] = _robot_get("GET_ALL", SENSOR_BLOCK, "IR, light, line and stall sensors")
@@ -210,7 +212,11 @@ GET_NAME1: Command[bytes] = _robot_get("GET_NAME1", BYTES8, "name bytes 0..7")
 GET_NAME2: Command[bytes] = _robot_get("GET_NAME2", BYTES8, "name bytes 8..15")
 GET_STALL: Command[int] = _robot_get("GET_STALL", U8, "stall flag (1 = stalled)")
 GET_INFO: Command[str] = Command(
-    "GET_INFO", Opcode.GET_INFO, INFO_LINE, idempotent=True, echoed=False,
+    "GET_INFO",
+    Opcode.GET_INFO,
+    INFO_LINE,
+    idempotent=True,
+    echoed=False,
     summary="firmware text line, e.g. Robot-Version:2.6.2,Robot:Scribbler,Mode:Serial",
 )
 GET_DATA: Command[bytes] = _robot_get("GET_DATA", BYTES8, "8 bytes of user flash data")
@@ -220,10 +226,17 @@ GET_PASS2: Command[bytes] = _robot_get("GET_PASS2", BYTES8, "password bytes 8..1
 SET_SINGLE_DATA: Command[Any] = _robot_set(
     "SET_SINGLE_DATA", "write one byte of user flash data", Param("index", maximum=7), Param("value")
 )
-SET_DATA: Command[Any] = _robot_set("SET_DATA", "write 8 bytes of user flash data", Param("data", 8, raw=True))
+SET_DATA: Command[Any] = _robot_set(
+    "SET_DATA", "write 8 bytes of user flash data", Param("data", 8, raw=True)
+)
 SET_ECHO_MODE: Command[Any] = Command(
-    "SET_ECHO_MODE", Opcode.SET_ECHO_MODE, SENSOR_BLOCK, (Param("on", maximum=_BIT),),
-    idempotent=True, sets_echo_mode=True, summary="trailer byte after every reply on/off (persisted)",
+    "SET_ECHO_MODE",
+    Opcode.SET_ECHO_MODE,
+    SENSOR_BLOCK,
+    (Param("on", maximum=_BIT),),
+    idempotent=True,
+    sets_echo_mode=True,
+    summary="trailer byte after every reply on/off (persisted)",
 )
 SET_LED_LEFT_ON: Command[Any] = _robot_set("SET_LED_LEFT_ON", "left LED on")
 SET_LED_LEFT_OFF: Command[Any] = _robot_set("SET_LED_LEFT_OFF", "left LED off")
@@ -234,27 +247,40 @@ SET_LED_RIGHT_OFF: Command[Any] = _robot_set("SET_LED_RIGHT_OFF", "right LED off
 SET_LED_ALL_ON: Command[Any] = _robot_set("SET_LED_ALL_ON", "all LEDs on")
 SET_LED_ALL_OFF: Command[Any] = _robot_set("SET_LED_ALL_OFF", "all LEDs off")
 SET_LED_ALL: Command[Any] = _robot_set(
-    "SET_LED_ALL", "set the three LEDs at once",
-    Param("left", maximum=_BIT), Param("center", maximum=_BIT), Param("right", maximum=_BIT),
+    "SET_LED_ALL",
+    "set the three LEDs at once",
+    Param("left", maximum=_BIT),
+    Param("center", maximum=_BIT),
+    Param("right", maximum=_BIT),
 )
 SET_MOTORS_OFF: Command[Any] = _robot_set("SET_MOTORS_OFF", "stop both motors", idempotent=False)
 SET_MOTORS: Command[Any] = Command(
-    "SET_MOTORS", Opcode.SET_MOTORS, SENSOR_BLOCK,
+    "SET_MOTORS",
+    Opcode.SET_MOTORS,
+    SENSOR_BLOCK,
     (Param("right", maximum=200), Param("left", maximum=200)),
-    fluke_rewrites_echo=True, summary="wheel speeds: 0 = full back, 100 = stop, 200 = full forward",
+    fluke_rewrites_echo=True,
+    summary="wheel speeds: 0 = full back, 100 = stop, 200 = full forward",
 )
 SET_NAME1: Command[Any] = _robot_set("SET_NAME1", "name bytes 0..7 (persisted)", _CHARS8)
 SET_NAME2: Command[Any] = _robot_set("SET_NAME2", "name bytes 8..15 (persisted)", _CHARS8)
 SET_LOUD: Command[Any] = _robot_set("SET_LOUD", "speaker on (persisted)")
 SET_QUIET: Command[Any] = _robot_set("SET_QUIET", "speaker off (persisted)")
 SET_SPEAKER: Command[Any] = Command(
-    "SET_SPEAKER", Opcode.SET_SPEAKER, SENSOR_BLOCK, (Param("duration_ms", 2), Param("frequency", 2)),
-    reply_delay=_tone_delay, summary="play a tone; the reply comes when it ends",
+    "SET_SPEAKER",
+    Opcode.SET_SPEAKER,
+    SENSOR_BLOCK,
+    (Param("duration_ms", 2), Param("frequency", 2)),
+    reply_delay=_tone_delay,
+    summary="play a tone; the reply comes when it ends",
 )
 SET_SPEAKER_2: Command[Any] = Command(
-    "SET_SPEAKER_2", Opcode.SET_SPEAKER_2, SENSOR_BLOCK,
+    "SET_SPEAKER_2",
+    Opcode.SET_SPEAKER_2,
+    SENSOR_BLOCK,
     (Param("duration_ms", 2), Param("frequency", 2), Param("frequency2", 2)),
-    reply_delay=_tone_delay, summary="play two tones at once; the reply comes when they end",
+    reply_delay=_tone_delay,
+    summary="play two tones at once; the reply comes when they end",
 )
 SET_PASS1: Command[Any] = _robot_set("SET_PASS1", "password bytes 0..7 (persisted)", _CHARS8)
 SET_PASS2: Command[Any] = _robot_set("SET_PASS2", "password bytes 8..15 (persisted)", _CHARS8)

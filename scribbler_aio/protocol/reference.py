@@ -27,7 +27,7 @@ def _reply(command: Command[object]) -> str:
 def command_table_markdown() -> str:
     rows = ["| opcode | command | arguments | reply | what it does |", "|---:|---|---|---|---|"]
     for command in sorted(COMMANDS, key=lambda c: (c.target.value, int(c.opcode))):
-        args = ", ".join(f"{p.name} ({p.size} B)" if p.size > 1 else p.name for p in command.params) or "–"
+        args = ", ".join(f"{p.name} ({p.size} B)" if p.size > 1 else p.name for p in command.params) or "-"
         rows.append(
             f"| {int(command.opcode)} | `{command.name}` | {args} | {_reply(command)} | {command.summary} |"
         )

@@ -1,0 +1,16 @@
+"""A Scribbler robot (+ IPRE Fluke) emulator on a pty or TCP, built on ``scribbler_aio.protocol`` only.
+
+For tests and demos: it behaves like the firmware documented in reference/protocol.md (echo, reply
+shapes, echo-mode trailer, broadcasts, tone delays, reboot, Fluke relay gating and rewrites).
+
+    async with emulated_port(robot="scribbler2", fluke=True) as port:
+        ...  # open ``port`` with any serial client
+"""
+
+from __future__ import annotations
+
+from .config import EmulatorConfig, RobotKind
+from .server import Emulator, emulated_port
+from .state import RobotState
+
+__all__ = ["Emulator", "EmulatorConfig", "RobotKind", "RobotState", "emulated_port"]

@@ -1,0 +1,223 @@
+"""The robot's serial server: packet assembly, echo, dispatch, trailer, broadcast and reboot.
+
+Scribbler 1 (BS2 2.6.2) and Scribbler 2 (ipre_s2_port 1.1.5) differ only where protocol.md §2.1 and §6
+say they do: who echoes and when, GET_INFO's echo, the echo-mode trailer, SET_ECHO_MODE's flags and how
+SOFT_RESET cuts the line.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Callable
+from typing import Any
+
+from ..protocol.codecs import BROADCAST_MAGIC, BROADCAST_SIZE
+from ..protocol.commands import PACKET_SIZE, Command, Opcode, Target, by_opcode
+from .config import EmulatorConfig
+from .handlers import RobotHandler, robot_handlers
+from .state import RobotState
+from .trace import Hex
+
+__all__ = ["RobotFirmware"]
+
+logger = logging.getLogger(__name__)
+
+# On the BS2 these handlers overwrite inCmd(0) with the first data byte, so the echo-mode trailer is
+# data[0], not the command (protocol.md §2.1).
+_S1_TRAILER_IS_DATA0 = frozenset(
+    {Opcode.GET_NAME1, Opcode.GET_NAME2, Opcode.GET_PASS1, Opcode.GET_PASS2, Opcode.GET_DATA}
+)
+
+
+class RobotFirmware:
+    """One robot. :meth:`receive` is its RX pin, ``emit`` its TX pin; :meth:`run` is the firmware."""
+
+    def __init__(
+        self,
+        config: EmulatorConfig,
+        state: RobotState,
+        emit: Callable[[bytes], None],
+        on_packet: Callable[[bytes], None],
+        label: str = "emulator",
+    ) -> None:
+        self.config = config
+        self.state = state
+        self.handlers: dict[Opcode, RobotHandler] = robot_handlers(config, state)
+        self.label = label
+        self.boots = 0  # completed boots, power-on included
+        self.broadcasts = 0
+        self._emit = emit
+        self._on_packet = on_packet
+        self._s2 = config.is_scribbler2
+        self._rx = bytearray()
+        self._rx_event: asyncio.Event | None = None
+        self._deaf = True  # until booted
+        self._busy = False
+        self._broadcasting = False
+        self._echo_backlog = bytearray()  # S2: the software echo, queued until the packet is complete
+
+    def use_state(self, state: RobotState) -> None:
+        self.state = state
+        self.handlers = robot_handlers(self.config, state)
+
+    @property
+    def listening(self) -> bool:
+        """False while powered off or rebooting."""
+        return not self._deaf
+
+    def receive(self, data: bytes) -> None:
+        """Bytes arriving at the robot's serial input."""
+        if not self._s2:
+            # S1: the BS2 programming port echoes every byte in hardware, whatever the program is doing
+            # (protocol.md §1, §2.1) -- even while rebooting or busy.
+            self._emit(data)
+        if self._deaf or (self._busy and self.config.deaf_while_busy and not self._s2):
+            logger.debug("%s: robot not listening, lost %s", self.label, Hex(data))
+            return
+        self._rx += data
+        if self._rx_event is not None:
+            self._rx_event.set()
+
+    def power_on(self) -> None:
+        """Boot at once (no chirp), so the robot listens before the first client byte can arrive."""
+        self._rx_event = asyncio.Event()
+        self._boot_done()
+
+    async def run(self) -> None:
+        """Serve packets until cancelled; SOFT_RESET reboots. Calls :meth:`power_on` unless done."""
+        if self._rx_event is None:
+            self.power_on()
+        try:
+            while True:
+                await self._serve_until_reset()
+                await self._reboot()
+        finally:
+            self._deaf = True
+            self._busy = False
+            self._rx_event = None
+
+    # -- boot ------------------------------------------------------------------------------------------
+
+    async def _reboot(self) -> None:
+        self._deaf = True
+        self._rx.clear()
+        self._echo_backlog.clear()
+        self.state.power_on()
+        if self.config.reset_time > 0:
+            await asyncio.sleep(self.config.reset_time)  # S1 LED sequence + chirp, S2 intro
+        self._boot_done()
+
+    def _boot_done(self) -> None:
+        self.state.power_on()
+        self._rx.clear()
+        self._echo_backlog.clear()
+        self._broadcasting = self.state.send_data  # flags are re-read from EEPROM at every boot
+        self._deaf = False
+        self.boots += 1
+        logger.debug("%s: robot booted (%d), broadcasting=%s", self.label, self.boots, self._broadcasting)
+
+    def _broadcast(self) -> None:
+        frame = BROADCAST_MAGIC + self.state.name[:9] + b"\x00"  # protocol.md §4.3
+        assert len(frame) == BROADCAST_SIZE
+        led_l, led_c, led_r = self.state.leds
+        self.state.leds = (led_l, led_c ^ 1, led_r)  # the firmware toggles the centre LED
+        self.broadcasts += 1
+        self._emit(frame)
+
+    # -- packets ---------------------------------------------------------------------------------------
+
+    async def _serve_until_reset(self) -> None:
+        while True:
+            packet = await self._read_packet()
+            if packet is not None and not await self._process(packet):
+                return
+
+    async def _wait_rx(self, within: float | None) -> bool:
+        """Wait for input for at most ``within`` seconds (forever if None); False on silence."""
+        event = self._rx_event
+        assert event is not None
+        event.clear()
+        if self._rx:
+            return True
+        if within is None:
+            await event.wait()
+            return True
+        try:
+            async with asyncio.timeout(within):
+                await event.wait()
+        except TimeoutError:
+            return bool(self._rx)
+        return True
+
+    async def _read_packet(self) -> bytes | None:
+        """Nine bytes, or None after a timeout (a partial packet is discarded; maybe a broadcast)."""
+        packet = bytearray()
+        while len(packet) < PACKET_SIZE:
+            if not self._rx:
+                if packet:
+                    within: float | None = self.config.byte_timeout
+                else:
+                    within = self.config.broadcast_interval if self._broadcasting else None
+                if not await self._wait_rx(within):
+                    if packet:
+                        logger.debug("%s: partial packet discarded: %s", self.label, Hex(packet))
+                    if self._broadcasting:
+                        self._broadcast()
+                    return None
+            chunk = self._rx[: PACKET_SIZE - len(packet)]
+            del self._rx[: len(chunk)]
+            packet += chunk
+            if self._s2 and packet[0] != Opcode.GET_INFO:
+                # S2 queues the echo byte by byte, except for GET_INFO (protocol.md §2.1); a partial
+                # packet's queued echo stays and goes out before the next one (§6).
+                self._echo_backlog += chunk
+        return bytes(packet)
+
+    async def _process(self, packet: bytes) -> bool:
+        """Answer one packet; False when the robot must reboot."""
+        self._broadcasting = False  # broadcasting stops at the first complete packet (protocol.md §4.3)
+        self._on_packet(packet)
+        logger.debug("%s: robot got %s", self.label, Hex(packet))
+        found = by_opcode(packet[0])
+        cmd = found if found is not None and found.target is Target.ROBOT else None
+        resets = cmd is not None and cmd.resets_robot
+        if self._s2:
+            echo = bytes(self._echo_backlog)
+            self._echo_backlog.clear()
+            if resets:
+                # the S2 reboots while its echo is still going out (protocol.md §3.1 SOFT_RESET)
+                echo = echo[: len(echo) - PACKET_SIZE + self.config.s2_reset_echo]
+            self._emit(echo)
+        if resets:
+            logger.debug("%s: SOFT_RESET, rebooting", self.label)
+            return False
+        # unknown command: the echo only, no data (S2 behaviour; used for both models)
+        body = await self._execute(cmd, packet) if cmd is not None else b""
+        self._emit(body)
+        if self.state.echo_mode:
+            self._emit(bytes([self._trailer(packet, body)]))
+        return True
+
+    async def _execute(self, cmd: Command[Any], packet: bytes) -> bytes:
+        handler = self.handlers.get(cmd.opcode)
+        if handler is None:
+            logger.warning("%s: no emulator handler for %s, answering the echo only", self.label, cmd.name)
+            return b""
+        args = cmd.decode_request(packet)
+        self._busy = True
+        try:
+            value = handler(args)
+            delay = cmd.reply_delay(args)  # e.g. a tone replies when it ends (protocol.md §3.1)
+            if delay > 0:
+                await asyncio.sleep(delay)
+        finally:
+            self._busy = False
+        if cmd.updates_sensors:
+            value = self.state.sensors  # every SET answers the sensor block, read when it completes
+        return cmd.reply.encode(value)
+
+    def _trailer(self, packet: bytes, body: bytes) -> int:
+        if not self._s2 and packet[0] in _S1_TRAILER_IS_DATA0 and body:
+            return body[0]
+        return packet[0]

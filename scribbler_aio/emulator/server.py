@@ -1,0 +1,180 @@
+"""The emulator: a robot (+ optional Fluke) wired to a pty or a TCP port.
+
+Data path: host bytes -> inbound line (paced) -> Fluke or robot; robot bytes -> Fluke (gating, splice)
+or straight on; every host-bound byte then goes through :meth:`Emulator.send_to_host`, the one place a
+fault plan can garble, drop, cut or delay output, then the outbound line (paced) and the endpoint.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+from collections.abc import AsyncIterator, Callable, Coroutine
+from typing import Any
+
+from .config import EmulatorConfig
+from .endpoints import PtyEndpoint, TcpEndpoint
+from .firmware import RobotFirmware
+from .fluke import Fluke
+from .line import SerialLine
+from .state import RobotState
+from .trace import Hex
+
+__all__ = ["Emulator", "emulated_port"]
+
+logger = logging.getLogger(__name__)
+
+
+class Emulator:
+    """One robot with persistent state; serve it on a pty or over TCP, one endpoint at a time.
+
+    ``received`` lists every complete unit taken from the host, in order: the Fluke's view (robot
+    packets as the host sent them, and Fluke commands) when there is a Fluke, else the robot's packets.
+    ``bytes_in``/``bytes_out`` count bytes read from / written to the host. ``boots`` counts completed
+    boots, power-on included, so a SOFT_RESET shows as an increment once the robot listens again.
+    """
+
+    def __init__(self, config: EmulatorConfig | None = None) -> None:
+        self.config = config if config is not None else EmulatorConfig()
+        state = RobotState.factory(self.config)
+        self.received: list[bytes] = []
+        self.bytes_in = 0
+        self.bytes_out = 0
+        self.port: str | None = None
+        byte_time = self.config.byte_time
+        self._inbound = SerialLine(self._deliver_from_host, byte_time)
+        self._outbound = SerialLine(self._write_to_host, byte_time)
+        self._host_write: Callable[[bytes], None] | None = None
+        self.firmware = RobotFirmware(self.config, state, self._from_robot, self._robot_packet)
+        self.fluke: Fluke | None = None
+        if self.config.fluke:
+            self.fluke = Fluke(self.config, self.send_to_host, self.firmware.receive, self.received.append)
+
+    @property
+    def state(self) -> RobotState:
+        """The robot's memory and live values; tests may set fields or replace it whole."""
+        return self.firmware.state
+
+    @state.setter
+    def state(self, state: RobotState) -> None:
+        self.firmware.use_state(state)
+
+    @property
+    def boots(self) -> int:
+        return self.firmware.boots
+
+    @property
+    def broadcasts(self) -> int:
+        """How many ``IPRE`` broadcasts the robot sent (whether or not a Fluke relayed them)."""
+        return self.firmware.broadcasts
+
+    @property
+    def serving(self) -> bool:
+        return self._host_write is not None
+
+    # -- the wire --------------------------------------------------------------------------------------
+
+    def send_to_host(self, data: bytes) -> None:
+        """Every host-bound byte, robot's or Fluke's, passes here: the hook point for a fault plan."""
+        self._outbound.send(data)
+
+    def _from_host(self, data: bytes) -> None:
+        self.bytes_in += len(data)
+        logger.debug("%s: <- host %s", self.port, Hex(data))
+        self._inbound.send(data)
+
+    def _deliver_from_host(self, data: bytes) -> None:
+        if self.fluke is not None:
+            self.fluke.feed(data)
+        else:
+            self.firmware.receive(data)
+
+    def _from_robot(self, data: bytes) -> None:
+        if not data:
+            return
+        if self.fluke is not None:
+            self.fluke.from_robot(data)
+        else:
+            self.send_to_host(data)
+
+    def _robot_packet(self, packet: bytes) -> None:
+        if self.fluke is None:
+            self.received.append(packet)
+
+    def _write_to_host(self, data: bytes) -> None:
+        write = self._host_write
+        if write is None:
+            return
+        self.bytes_out += len(data)
+        logger.debug("%s: -> host %s", self.port, Hex(data))
+        write(data)
+
+    # -- serving ---------------------------------------------------------------------------------------
+
+    @contextlib.asynccontextmanager
+    async def serve_pty(self) -> AsyncIterator[str]:
+        """Serve on a new raw pty; yields the follower's path (e.g. ``/dev/pts/7``) for the client."""
+        endpoint = PtyEndpoint(self._from_host)
+        try:
+            async with self._powered(endpoint.write, endpoint.port):
+                yield endpoint.port
+        finally:
+            endpoint.close()
+
+    @contextlib.asynccontextmanager
+    async def serve_tcp(self, host: str = "127.0.0.1", port: int = 0) -> AsyncIterator[str]:
+        """Serve over TCP, one client at a time; yields ``socket://HOST:PORT`` (port 0 picks one)."""
+        endpoint = TcpEndpoint(self._from_host)
+        url = await endpoint.start(host, port)
+        try:
+            async with self._powered(endpoint.write, url):
+                yield url
+        finally:
+            await endpoint.close()
+
+    @contextlib.asynccontextmanager
+    async def _powered(self, write: Callable[[bytes], None], port: str) -> AsyncIterator[None]:
+        if self._host_write is not None:
+            raise RuntimeError(f"emulator already serving on {self.port}")
+        self.port = port
+        self.firmware.label = port
+        self._host_write = write
+        # boot synchronously: the robot must listen before the client can write its first byte
+        self.firmware.power_on()
+        jobs: list[Coroutine[Any, Any, None]] = [self.firmware.run()]
+        if self.fluke is not None:
+            self.fluke.label = port
+            self.fluke.power_on()
+            jobs.append(self.fluke.run())
+        if self.config.baud is not None:
+            jobs += [self._inbound.run(), self._outbound.run()]
+        tasks = [asyncio.create_task(job, name=f"emulator {port}") for job in jobs]
+        for task in tasks:
+            task.add_done_callback(_log_crash)
+        logger.info("%s: emulating %s%s", port, self.config.robot, " + fluke" if self.fluke else "")
+        try:
+            yield
+        finally:
+            for task in tasks:
+                task.cancel()
+            results = await asyncio.gather(*tasks, return_exceptions=True)
+            self._host_write = None
+            self._inbound.clear()
+            self._outbound.clear()
+            logger.info("%s: emulator stopped", port)
+        failures = [r for r in results if isinstance(r, Exception)]
+        if failures:
+            raise RuntimeError(f"emulator on {port} crashed") from failures[0]
+
+
+def _log_crash(task: asyncio.Task[None]) -> None:
+    if not task.cancelled() and task.exception() is not None:
+        logger.error("%s crashed", task.get_name(), exc_info=task.exception())
+
+
+@contextlib.asynccontextmanager
+async def emulated_port(**options: Any) -> AsyncIterator[str]:
+    """``async with emulated_port(robot="scribbler2", fluke=True) as port``: EmulatorConfig keywords."""
+    async with Emulator(EmulatorConfig(**options)).serve_pty() as port:
+        yield port
