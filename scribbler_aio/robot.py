@@ -22,6 +22,7 @@ from .protocol.codecs import ArgValue
 from .protocol.commands import Command
 from .protocol.models import BinarySensors, Model, RobotInfo, SensorReading
 from .protocol.parser import Broadcast
+from .registry import claim, release
 from .transport import open_serial
 
 __all__ = ["Robot", "connect"]
@@ -105,6 +106,7 @@ class Robot:
         self._last_sensors: SensorReading | None = None
         self._closed = False
         self._reinit_task: asyncio.Task[None] | None = None
+        self._claimed = False
 
     # -- lifecycle ----------------------------------------------------------------------------------
 
@@ -113,6 +115,8 @@ class Robot:
         if self._link is not None:
             raise ScribblerError(f"{self.port}: already open")
         opts = self.options
+        claim(self.port)
+        self._claimed = True
         try:
             async with asyncio.timeout(opts.connect_timeout):
                 _, link = await open_serial(
@@ -147,6 +151,12 @@ class Robot:
         link, self._link = self._link, None
         if link is not None:
             await link.close()
+        self._release_port()
+
+    def _release_port(self) -> None:
+        if self._claimed:
+            self._claimed = False
+            release(self.port)
 
     def _new_link(self) -> Link:
         return Link(
@@ -190,6 +200,7 @@ class Robot:
         link = self._link
         if link is not None:
             await link.close()
+        self._release_port()
         self._events.close()
 
     async def __aenter__(self) -> Robot:
