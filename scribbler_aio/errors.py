@@ -11,6 +11,7 @@ __all__ = [
     "CommandTimeoutError",
     "ConnectionLostError",
     "FlukeRequiredError",
+    "PortOpenError",
     "ProtocolError",
     "ScribblerError",
 ]
@@ -34,3 +35,7 @@ class ProtocolError(ScribblerError, ValueError):
 
 class FlukeRequiredError(ScribblerError):
     """The command needs an IPRE Fluke dongle and this robot is connected without one."""
+
+
+class PortOpenError(ScribblerError, ConnectionError):
+    """The port could not be opened (missing, busy, permission denied, nothing listening)."""

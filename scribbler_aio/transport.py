@@ -20,16 +20,12 @@ import anyio
 import serial
 import serial.tools.list_ports
 
-from .errors import ScribblerError
+from .errors import PortOpenError, ScribblerError
 from .options import Backend
 
 __all__ = ["PortInfo", "PortOpenError", "available_backends", "list_port_infos", "open_serial"]
 
 P = TypeVar("P", bound=asyncio.Protocol)
-
-
-class PortOpenError(ScribblerError, ConnectionError):
-    """The port could not be opened (missing, busy, permission denied, nothing listening)."""
 
 
 def available_backends() -> list[Backend]:

@@ -193,6 +193,12 @@ class _InfoLine(ReplyCodec[str]):
                 and text[BROADCAST_SIZE - 1] == 0
             ):
                 text, changed = text[BROADCAST_SIZE:], True
+        # A Fluke may splice its "fluke:x.y.z," inside our echo's padding (protocol.md §2.3): drop the
+        # NULs, then the echoed "P" (and an echo-mode "P" left over), as Myro does; no key starts with P.
+        text = text.replace(b"\x00", b"")
+        for _ in range(2):
+            if text[:1] == b"P":
+                text = text[1:]
         try:
             return text.decode("ascii").strip()
         except UnicodeDecodeError as exc:
