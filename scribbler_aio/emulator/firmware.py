@@ -56,6 +56,7 @@ class RobotFirmware:
         self._busy = False
         self._broadcasting = False
         self._echo_backlog = bytearray()  # S2: the software echo, queued until the packet is complete
+        self._power: asyncio.Timeout | None = None  # the serving loop's scope; power_cycle() ends it
 
     def use_state(self, state: RobotState) -> None:
         self.state = state
@@ -90,12 +91,32 @@ class RobotFirmware:
             self.power_on()
         try:
             while True:
-                await self._serve_until_reset()
+                try:
+                    async with asyncio.timeout(None) as power:
+                        self._power = power
+                        await self._serve_until_reset()
+                except TimeoutError:
+                    if not power.expired():
+                        raise
+                    logger.debug("%s: power cycled", self.label)  # whatever it was doing is lost
+                finally:
+                    self._power = None
                 await self._reboot()
         finally:
             self._deaf = True
             self._busy = False
             self._rx_event = None
+
+    def power_cycle(self) -> None:
+        """Switch the robot off and on (battery switch): the packet or command under way is lost and it
+        reboots as after SOFT_RESET, re-reading its EEPROM flags, so it broadcasts again if sendData is set.
+        Ignored while it is already rebooting."""
+        power = self._power
+        if power is None:
+            if self._rx_event is None:
+                raise RuntimeError(f"{self.label}: the robot is not running")
+            return
+        power.reschedule(asyncio.get_running_loop().time())  # ends the serving loop at its next await
 
     # -- boot ------------------------------------------------------------------------------------------
 

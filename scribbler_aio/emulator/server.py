@@ -73,6 +73,11 @@ class Emulator:
     def serving(self) -> bool:
         return self._host_write is not None
 
+    def power_cycle(self) -> None:
+        """Switch the robot off and on while serving: it reboots as after SOFT_RESET (``boots`` counts it)
+        and broadcasts again if its EEPROM says so, which is how a connected client learns of a reset."""
+        self.firmware.power_cycle()
+
     # -- the wire --------------------------------------------------------------------------------------
 
     def send_to_host(self, data: bytes) -> None:
