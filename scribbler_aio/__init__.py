@@ -25,7 +25,17 @@ from .protocol import commands
 from .protocol.models import Announcement, BinarySensors, RobotInfo, SensorReading
 
 if TYPE_CHECKING:
+    from .discovery import (
+        DiscoveryResult,
+        ProbedAnnouncement,
+        RobotNotFoundError,
+        discover,
+        find_robot,
+        list_ports,
+        watch,
+    )
     from .events import BroadcastHeard, ConnectionLost, Reinitialized, RobotEvent
+    from .fleet import Fleet, RobotResult
     from .link import LinkStats
     from .robot import Robot, connect
 
@@ -37,6 +47,15 @@ _LAZY = {
     "ConnectionLost": ".events",
     "Reinitialized": ".events",
     "RobotEvent": ".events",
+    "DiscoveryResult": ".discovery",
+    "ProbedAnnouncement": ".discovery",
+    "RobotNotFoundError": ".discovery",
+    "discover": ".discovery",
+    "find_robot": ".discovery",
+    "list_ports": ".discovery",
+    "watch": ".discovery",
+    "Fleet": ".fleet",
+    "RobotResult": ".fleet",
     "LinkStats": ".link",
     "Robot": ".robot",
     "connect": ".robot",
@@ -59,18 +78,27 @@ __all__ = [
     "CommandTimeoutError",
     "ConnectionLost",
     "ConnectionLostError",
+    "DiscoveryResult",
+    "Fleet",
     "FlukeRequiredError",
     "LinkStats",
     "PortOpenError",
+    "ProbedAnnouncement",
     "ProtocolError",
     "Reinitialized",
     "Robot",
     "RobotEvent",
     "RobotInfo",
+    "RobotNotFoundError",
     "RobotOptions",
+    "RobotResult",
     "ScribblerError",
     "SensorReading",
     "__version__",
     "commands",
     "connect",
+    "discover",
+    "find_robot",
+    "list_ports",
+    "watch",
 ]

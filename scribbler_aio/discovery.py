@@ -1,0 +1,402 @@
+"""Finding robots: candidate ports, and the ``IPRE`` name broadcasts robots send until their first command.
+
+Passive discovery (:func:`discover`, :func:`watch`, :func:`find_robot`) opens each port, feeds what it
+hears to an idle :class:`~scribbler_aio.protocol.parser.ReplyParser` and never writes a byte: any complete
+packet stops a robot's broadcast until its next reboot (reference/protocol.md §4.3). So discover **before**
+connecting. Ports that a connected :class:`~scribbler_aio.Robot` of this process owns are never opened, and
+no Robot should connect to a port while discovery listens on it (both would read the same bytes).
+
+Many robots never broadcast: the broadcast is off by default since BS2 2.6.x and on the Scribbler 2, and a
+Fluke relays nothing from the robot before the first robot command (protocol.md §2.3). ``discover(...,
+probe=True)`` identifies those silent ports by connecting briefly (GET_INFO and the name), which **writes**
+to them and so stops any broadcast.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import sys
+import time
+from collections.abc import AsyncGenerator, Awaitable, Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+import anyio
+from anyio.streams.memory import MemoryObjectSendStream
+
+from .errors import ConnectionLostError, PortOpenError, ScribblerError
+from .options import RobotOptions
+from .protocol.models import Announcement, RobotInfo
+from .protocol.parser import Broadcast, Garbage, ReplyParser
+from .registry import is_claimed
+from .robot import connect
+from .transport import list_port_infos, open_serial
+
+__all__ = [
+    "DiscoveryResult",
+    "ProbedAnnouncement",
+    "RobotNotFoundError",
+    "discover",
+    "find_robot",
+    "is_candidate_port",
+    "list_ports",
+    "watch",
+]
+
+_log = logging.getLogger(__name__)
+T = TypeVar("T")
+
+# Discovery's own timings: a silent port should not hold a probe up for connect()'s default 10 s.
+DEFAULT_OPTIONS = RobotOptions(connect_timeout=5.0, reply_timeout=0.5, drain_max=0.5)
+# macOS lists these cu.* devices on every machine; they are never a robot
+_MACOS_NOT_ROBOTS = frozenset({"/dev/cu.Bluetooth-Incoming-Port", "/dev/cu.debug-console"})
+
+
+class RobotNotFoundError(ScribblerError, TimeoutError):
+    """:func:`find_robot` heard no broadcast of that name in time."""
+
+
+@dataclass(frozen=True, slots=True)
+class ProbedAnnouncement(Announcement):
+    """A silent port identified by ``discover(probe=True)``: the robot was asked, not heard.
+
+    ``name`` is the full stored name (a broadcast carries only its first 9 characters); ``info`` is its
+    GET_INFO.
+    """
+
+    info: RobotInfo
+
+
+class DiscoveryResult(list[Announcement]):
+    """What :func:`discover` found: a list of announcements (one per robot port, in port order), plus
+
+    ``failures``: port -> the error that kept discovery from listening to (or probing) it;
+    ``silent``: ports that opened but where no robot announced itself (nor answered a probe);
+    ``skipped``: ports left alone because a connected Robot of this process owns them.
+    """
+
+    def __init__(
+        self,
+        announcements: Iterable[Announcement] = (),
+        *,
+        failures: Mapping[str, ScribblerError] | None = None,
+        silent: Sequence[str] = (),
+        skipped: Sequence[str] = (),
+    ) -> None:
+        super().__init__(announcements)
+        self.failures: dict[str, ScribblerError] = dict(failures or {})
+        self.silent: tuple[str, ...] = tuple(silent)
+        self.skipped: tuple[str, ...] = tuple(skipped)
+
+    @property
+    def ports(self) -> list[str]:
+        """The ports a robot was found on."""
+        return [a.port for a in self]
+
+    def __repr__(self) -> str:
+        return (
+            f"DiscoveryResult({list.__repr__(self)}, failures={self.failures!r}, silent={self.silent!r}, "
+            f"skipped={self.skipped!r})"
+        )
+
+
+# -- candidate ports ---------------------------------------------------------------------------------
+
+
+def is_candidate_port(device: str, platform: str | None = None) -> bool:
+    """Whether a robot may be on ``device`` under ``platform``'s naming (``sys.platform`` by default):
+    ``rfcomm*``, ``ttyUSB*``, ``ttyACM*`` on Linux; ``/dev/cu.*`` on macOS (never ``tty.*``: opening it
+    waits for a carrier); ``COMn`` on Windows."""
+    platform = sys.platform if platform is None else platform
+    if platform == "darwin":
+        return device.startswith("/dev/cu.") and device not in _MACOS_NOT_ROBOTS
+    if platform.startswith(("win", "cygwin")):
+        name = device.upper()
+        return name.startswith("COM") and name[3:].isdigit()
+    return device.rsplit("/", 1)[-1].startswith(("rfcomm", "ttyUSB", "ttyACM"))
+
+
+async def list_ports(*, platform: str | None = None) -> list[str]:
+    """Serial ports a robot may be on, sorted; enumerated in a worker thread, since Windows can take
+    seconds to list Bluetooth COM ports. ``platform`` picks another OS's naming rules (tests)."""
+    infos = await list_port_infos(all_ports=True)
+    return [p.device for p in infos if is_candidate_port(p.device, platform)]
+
+
+async def _candidates(ports: Iterable[str] | None) -> list[str]:
+    if ports is None:
+        return await list_ports()
+    if isinstance(ports, str):
+        raise TypeError("ports must be a list of port names, not a single string")
+    return list(dict.fromkeys(ports))  # once each, in the caller's order
+
+
+# -- passive listening -------------------------------------------------------------------------------
+
+
+class _Listener(asyncio.Protocol):
+    """Hears broadcasts on one port. Holds no reference to the transport, so it cannot write."""
+
+    def __init__(self, port: str, deliver: Callable[[Announcement], None]) -> None:
+        self._port = port
+        self._deliver = deliver
+        self._parser = ReplyParser()  # stays idle: only broadcasts and garbage come out of it
+        self.ended: asyncio.Future[Exception | None] = asyncio.get_running_loop().create_future()
+
+    def data_received(self, data: bytes) -> None:
+        for event in self._parser.feed(data):
+            if isinstance(event, Broadcast):
+                _log.debug("[%s] broadcast from %r", self._port, event.name)
+                self._deliver(Announcement(self._port, event.name, time.time()))
+            elif isinstance(event, Garbage):
+                _log.debug("[%s] ignored %d bytes that are no broadcast", self._port, len(event.data))
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        if not self.ended.done():
+            self.ended.set_result(exc)
+
+
+async def _listen(
+    port: str,
+    options: RobotOptions,
+    deliver: Callable[[Announcement], None],
+    *,
+    stop: asyncio.Future[None] | None = None,
+    duration: float | None = None,
+) -> None:
+    """Listen on ``port`` until ``stop`` resolves, ``duration`` passes or the caller is cancelled.
+
+    Raises PortOpenError if the port cannot be opened, ConnectionLostError if it goes away meanwhile."""
+    transport, listener = await open_serial(
+        port,
+        lambda: _Listener(port, deliver),
+        baudrate=options.baudrate,
+        backend=options.backend,
+        open_timeout=options.open_timeout,
+    )
+    try:
+        waiting: list[asyncio.Future[Any]] = [listener.ended]
+        if stop is not None:
+            waiting.append(stop)
+        await asyncio.wait(waiting, timeout=duration, return_when=asyncio.FIRST_COMPLETED)
+        if listener.ended.done():
+            lost = listener.ended.result()
+            raise ConnectionLostError(f"{port}: the port went away while listening: {lost}") from lost
+    finally:
+        if not listener.ended.done():
+            transport.close()
+            # bounded: the port is closed by the time discovery returns, unless the backend hangs
+            await asyncio.wait([listener.ended], timeout=options.close_timeout)
+
+
+async def _per_port(
+    ports: Sequence[str], job: Callable[[str], Awaitable[T]]
+) -> dict[str, T | ScribblerError]:
+    """Run ``job`` on every port at once; a port's failure is its entry, never the others' end."""
+    outcomes: dict[str, T | ScribblerError] = {}
+
+    async def one(port: str) -> None:
+        try:
+            outcomes[port] = await job(port)
+        except ScribblerError as exc:
+            outcomes[port] = exc
+        except OSError as exc:
+            error = PortOpenError(f"{port}: {exc}")
+            error.__cause__ = exc
+            outcomes[port] = error
+
+    async with asyncio.TaskGroup() as group:
+        for port in ports:
+            group.create_task(one(port), name=f"scribbler-discover {port}")
+    return outcomes
+
+
+async def _first_broadcast(port: str, options: RobotOptions, duration: float) -> Announcement | None:
+    heard: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+    first: list[Announcement] = []
+
+    def deliver(announcement: Announcement) -> None:
+        if not first:
+            first.append(announcement)
+            heard.set_result(None)
+
+    await _listen(port, options, deliver, stop=heard, duration=duration)
+    return first[0] if first else None
+
+
+async def _probe(port: str, options: RobotOptions) -> ProbedAnnouncement:
+    async with connect(port, options=options) as robot:
+        return ProbedAnnouncement(port, robot.name, time.time(), robot.info)
+
+
+async def discover(
+    ports: Iterable[str] | None = None,
+    timeout: float = 3.0,  # noqa: ASYNC109 - the listening window, not a deadline for the caller
+    *,
+    probe: bool = False,
+    options: RobotOptions | None = None,
+) -> DiscoveryResult:
+    """Listen on every port at once (``ports``, or :func:`list_ports`) for up to ``timeout`` seconds each
+    and return one announcement per port a robot broadcast on, never writing a byte.
+
+    A port stops being listened to at its first broadcast, so this returns early once every port has
+    announced. Robots broadcast about once a second. Ports that cannot be opened end up in
+    ``result.failures``, silent ones in ``result.silent``; neither stops the others.
+
+    ``probe=True`` then connects briefly to each silent port (GET_INFO and the name, see
+    :data:`DEFAULT_OPTIONS` for the timings) and adds a :class:`ProbedAnnouncement` for each robot that
+    answers. That writes to the port, so it stops a broadcast; it finds robots behind a Fluke too.
+    ``options`` gives the baud rate, backend and timeouts for listening and probing.
+    """
+    if isinstance(timeout, bool) or not isinstance(timeout, int | float) or not timeout > 0:
+        raise ValueError(f"timeout must be a number > 0, got {timeout!r}")
+    opts = options or DEFAULT_OPTIONS
+    candidates = await _candidates(ports)
+    skipped = [p for p in candidates if is_claimed(p)]
+    listened = [p for p in candidates if p not in skipped]
+    for port in skipped:
+        _log.debug("[%s] owned by a connected Robot: not listening", port)
+
+    heard = await _per_port(listened, lambda p: _first_broadcast(p, opts, float(timeout)))
+    found: dict[str, Announcement] = {}
+    failures: dict[str, ScribblerError] = {}
+    silent: list[str] = []
+    for port, outcome in heard.items():
+        if isinstance(outcome, ScribblerError):
+            _log.info("[%s] not listened to: %s", port, outcome)
+            failures[port] = outcome
+        elif outcome is None:
+            silent.append(port)
+        else:
+            found[port] = outcome
+
+    if probe and silent:
+        probed = await _per_port(silent, lambda p: _probe(p, opts))
+        for port, answer in probed.items():
+            if isinstance(answer, ScribblerError):
+                _log.info("[%s] probe found no robot: %s", port, answer)
+                failures[port] = answer
+            else:
+                found[port] = answer
+        silent = [p for p in silent if p not in found]
+
+    return DiscoveryResult(
+        (found[p] for p in candidates if p in found),
+        failures={p: failures[p] for p in candidates if p in failures},
+        silent=silent,
+        skipped=skipped,
+    )
+
+
+async def watch(
+    ports: Iterable[str] | None = None,
+    *,
+    buffer: int = 64,
+    options: RobotOptions | None = None,
+    on_failure: Callable[[str, ScribblerError], None] | None = None,
+) -> AsyncGenerator[Announcement, None]:
+    """Yield every broadcast heard on ``ports`` (or :func:`list_ports`) as it arrives, never writing.
+
+    Up to ``buffer`` announcements wait for a slow consumer; newer ones are dropped beyond that (a
+    robot repeats its broadcast every second anyway). A port that fails to open or goes away is logged
+    and passed to ``on_failure(port, error)``; the others go on, and the iteration ends when no port is
+    left. Stopping the iteration closes every port: use ``contextlib.aclosing(watch())`` (or let the
+    generator be collected after ``break``) and the listeners are cancelled and their ports closed.
+    """
+    if buffer < 1:
+        raise ValueError(f"buffer must be >= 1, got {buffer!r}")
+    opts = options or DEFAULT_OPTIONS
+    candidates = await _candidates(ports)
+    send, receive = anyio.create_memory_object_stream[Announcement](buffer)
+    listeners: set[asyncio.Task[None]] = set()
+    with receive:
+        with send:
+            for port in candidates:
+                if is_claimed(port):
+                    _log.debug("[%s] owned by a connected Robot: not listening", port)
+                    continue
+                task = asyncio.create_task(
+                    _watch_port(port, opts, send.clone(), on_failure), name=f"scribbler-watch {port}"
+                )
+                listeners.add(task)
+        try:
+            async for announcement in receive:  # ends when every listener has closed its clone
+                yield announcement
+        finally:
+            for task in listeners:
+                task.cancel()
+            await asyncio.gather(*listeners, return_exceptions=True)
+
+
+async def _watch_port(
+    port: str,
+    options: RobotOptions,
+    send: MemoryObjectSendStream[Announcement],
+    on_failure: Callable[[str, ScribblerError], None] | None,
+) -> None:
+    dropped = 0
+
+    def deliver(announcement: Announcement) -> None:
+        nonlocal dropped
+        with contextlib.suppress(anyio.BrokenResourceError, anyio.ClosedResourceError):
+            try:
+                send.send_nowait(announcement)
+            except anyio.WouldBlock:
+                dropped += 1
+                if dropped == 1:
+                    _log.info("[%s] watch() consumer is slow: dropping announcements", port)
+
+    with send:
+        try:
+            await _listen(port, options, deliver)
+        except (ScribblerError, OSError) as exc:
+            error = exc if isinstance(exc, ScribblerError) else PortOpenError(f"{port}: {exc}")
+            _log.warning("[%s] not listening: %s", port, error)
+            if on_failure is not None:
+                try:
+                    on_failure(port, error)
+                except Exception:
+                    _log.exception("watch() on_failure callback failed")
+
+
+def _broadcast_form(name: str) -> str:
+    # a broadcast carries the first 9 bytes of the stored name; NUL and space padding are stripped
+    return name[:9].replace("\x00", "").strip()
+
+
+async def find_robot(
+    name: str,
+    ports: Iterable[str] | None = None,
+    timeout: float = 10.0,  # noqa: ASYNC109 - how long to listen for the name (Myro's search())
+    *,
+    options: RobotOptions | None = None,
+) -> str:
+    """The port of the robot broadcasting ``name``, listening passively for up to ``timeout`` seconds.
+
+    Broadcasts carry only the first 9 characters of a name, so those are compared (exactly). Raises
+    :class:`RobotNotFoundError` (a ``TimeoutError``) if no such broadcast is heard in time.
+    """
+    wanted = _broadcast_form(name)
+    if not wanted:
+        raise ValueError(f"name must not be empty, got {name!r}")
+    candidates = await _candidates(ports)
+    failures: dict[str, ScribblerError] = {}
+
+    def failed(port: str, error: ScribblerError) -> None:
+        failures[port] = error
+
+    where = ", ".join(candidates) if candidates else "no candidate ports"
+    try:
+        async with asyncio.timeout(timeout):
+            async with contextlib.aclosing(watch(candidates, options=options, on_failure=failed)) as heard:
+                async for announcement in heard:
+                    if announcement.name == wanted:
+                        return announcement.port
+    except TimeoutError:
+        raise RobotNotFoundError(
+            f"no robot named {name!r} broadcast within {timeout:g} s (listened on {where})"
+        ) from None
+    detail = "; ".join(str(e) for e in failures.values()) or "nothing to listen on"
+    raise RobotNotFoundError(f"no robot named {name!r}: no port left to listen on ({where}): {detail}")
