@@ -1,4 +1,4 @@
-"""The ``scribbler-aio`` command: ``demo``, ``info`` and ``ports``.
+"""The ``scribbler-aio`` command: ``demo``, ``info``, ``picture`` and ``ports``.
 
 Without ``--port`` the demo starts the built-in emulator on a pty, so it runs anywhere; with ``--port`` it
 does exactly the same on a real robot.
@@ -91,6 +91,14 @@ async def _info(port: str | None, robot_kind: str, fluke: bool, out: TextIO) -> 
         print(f"  raw      {robot.info.raw}", file=out)
 
 
+async def _picture(port: str | None, mode: str, path: str, out: TextIO) -> None:
+    async with _port_or_emulator(port, "scribbler", True, out) as where, connect(where) as robot:
+        picture = await robot.take_picture(mode)  # type: ignore[arg-type]
+        picture.save(path)
+        size = f"{picture.width}x{picture.height}"
+        print(f"Saved a {size} {mode} picture from {robot.port} to {path}", file=out)
+
+
 async def _ports(show_all: bool, out: TextIO) -> None:
     ports = await list_port_infos(all_ports=show_all)
     if not ports:
@@ -117,6 +125,10 @@ def _parser() -> argparse.ArgumentParser:
             help="emulated robot model when no --port is given",
         )
         p.add_argument("--fluke", action="store_true", help="emulate a Fluke dongle too")
+    p = sub.add_parser("picture", help="take a picture with the Fluke's camera and save it (PNG, JPEG...)")
+    p.add_argument("--port", help="serial port or socket://host:port (default: the emulator, with a Fluke)")
+    p.add_argument("--mode", choices=["jpeg", "color", "gray", "jpeg-gray"], default="jpeg")
+    p.add_argument("path", help="output file; the format follows its extension")
     p = sub.add_parser("ports", help="list serial ports a robot may be on")
     p.add_argument("--all", action="store_true", help="list every serial port")
     return parser
@@ -128,6 +140,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None) -> int:
     try:
         if args.command == "demo":
             asyncio.run(_demo(args.port, args.robot, args.fluke, stream))
+        elif args.command == "picture":
+            asyncio.run(_picture(args.port, args.mode, args.path, stream))
         elif args.command == "info":
             asyncio.run(_info(args.port, args.robot, args.fluke, stream))
         else:

@@ -98,6 +98,7 @@ class Link(asyncio.Protocol):
         self.stats = LinkStats()
         self.echo_mode = False  # the robot appends a trailer byte to every reply (protocol.md §2.1)
         self.via_fluke = False  # SET_MOTORS echoes may be rewritten (protocol.md §2.3)
+        self.fluke_forward: bool | None = None  # the Fluke's orientation, once known: rewritten or not
         self.quiet_expected = False  # broadcasts and garbage are expected (connect, reset): not reported
         self._on_broadcast = on_broadcast
         self._on_sensors = on_sensors
@@ -247,7 +248,11 @@ class Link(asyncio.Protocol):
             echo_mode = bool(request.args[0])  # the reply already follows the new mode (protocol.md §3.1)
         trailer = 1 if echo_mode and command.target is Target.ROBOT and not command.resets_robot else 0
         return Expectation(
-            command.echo_candidates(request.packet, via_fluke=self.via_fluke), command.reply.shape, trailer
+            command.echo_candidates(
+                request.packet, via_fluke=self.via_fluke, fluke_forward=self.fluke_forward
+            ),
+            command.reply.shape,
+            trailer,
         )
 
     def _deadline(self, request: _Request[Any], expectation: Expectation) -> float:
@@ -307,6 +312,8 @@ class Link(asyncio.Protocol):
             self.stats.completed += 1
             if command.sets_echo_mode:
                 self.echo_mode = bool(request.args[0])
+            if command.sets_forwardness:  # before the next request is written (protocol.md §2.3)
+                self.fluke_forward = bool(request.args[0])
             self._settle(request, None, value)
         finally:
             self._current = None

@@ -15,6 +15,7 @@ from typing import Any, Literal, TypeVar, overload
 
 from .errors import CommandTimeoutError, ConnectionLostError, ProtocolError, ScribblerError
 from .events import BroadcastHeard, ConnectionLost, EventHub, Reinitialized, RobotEvent
+from .fluke import FlukeMixin
 from .link import Link, LinkStats, Priority
 from .options import RobotOptions
 from .protocol import commands as cmds
@@ -88,7 +89,7 @@ def _read_text16(raw: bytes) -> str:
     return raw.rstrip(b"\x00 ").decode("ascii", errors="replace")
 
 
-class Robot:
+class Robot(FlukeMixin):
     """A connected Scribbler. Get one with :func:`connect`; every method is a coroutine.
 
     Any number of tasks may call methods concurrently: commands are serialised on the wire in order of
@@ -177,6 +178,7 @@ class Robot:
         info = RobotInfo.parse(await self._retry_once(cmds.GET_INFO))
         self._info = info
         link.via_fluke = info.fluke_version is not None
+        await self._initialize_fluke()  # Myro's Fluke set-up (protocol.md Appendix A); none without one
         self._name = await self.get_name()
         await link.request(cmds.SET_MOTORS_OFF, priority=Priority.URGENT)
 

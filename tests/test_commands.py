@@ -14,8 +14,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from scribbler_aio.errors import ProtocolError
+from scribbler_aio.protocol import COMMANDS as TABLE
 from scribbler_aio.protocol import (
-    COMMANDS,
     PACKET_SIZE,
     BinarySensors,
     Command,
@@ -37,6 +37,9 @@ from scribbler_aio.protocol import (
     codecs,
 )
 from scribbler_aio.protocol import commands as C
+
+# the robot's 9-byte packet commands; the Fluke's own commands are tested in test_fluke.py
+COMMANDS = tuple(c for c in TABLE if c.target is Target.ROBOT)
 
 FAST = settings(deadline=None, max_examples=150)
 
@@ -176,7 +179,8 @@ def packet(name: str, *args: Any) -> bytes:
 
 def test_table_is_exactly_the_documented_command_set() -> None:
     assert {c.name: int(c.opcode) for c in COMMANDS} == EXPECTED_OPCODES
-    assert {op.name: op.value for op in Opcode} == EXPECTED_OPCODES
+    robot_opcodes = {op.name: op.value for op in Opcode if C.by_opcode(op) in COMMANDS}
+    assert robot_opcodes == EXPECTED_OPCODES
 
 
 def test_names_and_opcodes_are_unique() -> None:

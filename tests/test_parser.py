@@ -27,7 +27,6 @@ from hypothesis.stateful import RuleBasedStateMachine, invariant, rule, run_stat
 from scribbler_aio.errors import ProtocolError
 from scribbler_aio.protocol import (
     BROADCAST_SIZE,
-    COMMANDS,
     Broadcast,
     Command,
     Event,
@@ -43,10 +42,15 @@ from scribbler_aio.protocol import (
     ReplyShape,
     RobotInfo,
     SensorReading,
+    Target,
     by_name,
     codecs,
 )
+from scribbler_aio.protocol import COMMANDS as TABLE
 from scribbler_aio.protocol import commands as C
+
+# the robot's 9-byte packet commands (the Fluke's own reply shapes are tested in test_emulator_fluke.py)
+COMMANDS = tuple(c for c in TABLE if c.target is Target.ROBOT)
 
 FAST = settings(deadline=None, max_examples=150)
 

@@ -21,6 +21,8 @@ class EmulatorConfig:
     ``name``: the factory name, padded with spaces to 16 bytes. ``echo_mode``: EEPROM echo flag at power-on.
     ``baud``: ``None`` is unpaced; a number paces every byte, both directions, at 10/baud s (8N1).
     ``fluke_forward``: the Fluke's orientation (a fresh Fluke is fluke-forward, protocol.md §2.3).
+    ``fluke_baud``: when pacing (``baud`` set), the Fluke's own replies (pictures) go to the host at this
+    rate: its UART to the Bluetooth module runs at 460800 (protocol.md §1); robot bytes keep ``baud``.
     ``reset_time``: how long SOFT_RESET keeps the robot deaf (the S1 chirp is ~0.4 s).
     ``byte_timeout``: the firmware's inter-byte timeout; a partial packet is then discarded.
     ``deaf_while_busy``: Scribbler 1 only; bytes arriving while a command executes (a tone) are echoed
@@ -37,6 +39,7 @@ class EmulatorConfig:
     broadcast_interval: float = 1.0
     fluke_forward: bool = True
     fluke_version: str = "2.9.1"
+    fluke_baud: int = 460800
     reset_time: float = 0.4
     byte_timeout: float = 1.0
     deaf_while_busy: bool = False
@@ -53,6 +56,8 @@ class EmulatorConfig:
             raise ValueError(f"name must be at most {NAME_SIZE} bytes, got {self.name!r}")
         if self.baud is not None and self.baud <= 0:
             raise ValueError(f"baud must be positive or None, got {self.baud}")
+        if self.fluke_baud <= 0:
+            raise ValueError(f"fluke_baud must be positive, got {self.fluke_baud}")
         for field_name in ("broadcast_interval", "byte_timeout"):
             if getattr(self, field_name) <= 0:
                 raise ValueError(f"{field_name} must be positive")
@@ -69,3 +74,8 @@ class EmulatorConfig:
     def byte_time(self) -> float | None:
         """Seconds per byte on the wire (start + 8 data + stop bits), or None when unpaced."""
         return None if self.baud is None else 10.0 / self.baud
+
+    @property
+    def fluke_byte_time(self) -> float | None:
+        """Seconds per byte of the Fluke's own replies when pacing, or None when unpaced."""
+        return None if self.baud is None else 10.0 / self.fluke_baud

@@ -3,6 +3,10 @@
 The Fluke tracks the position inside the current 9-byte robot packet and looks only at the byte at
 position 0: a Fluke command is answered here (unpadded, not echoed), anything else is forwarded to the
 robot together with the next 8 bytes, whatever they are.
+
+The Fluke's own commands (protocol.md §3.2) are answered from a :class:`FlukeState`: camera pictures of
+a synthetic scene (raw VYUY frames and real JPEGs), window sums, run lengths, blobs, battery, IR and
+flash memory. Their replies leave at the Fluke's Bluetooth rate when the emulator paces its lines.
 """
 
 from __future__ import annotations
@@ -10,14 +14,23 @@ from __future__ import annotations
 import asyncio
 import logging
 from collections.abc import Callable, Mapping
-from typing import Any
+from functools import partial
+from typing import Any, Protocol
 
 from ..protocol.codecs import ArgValue
 from ..protocol.commands import PACKET_SIZE, Command, Opcode, Target, by_opcode
+from ..protocol.models import JpegScan
+from .camera import ColourBox, WindowSpec
 from .config import EmulatorConfig
+from .fluke_state import (
+    COMA,
+    FLUKE_FORWARD_MARK,
+    SCRIBBLER_FORWARD_MARK,
+    FlukeState,
+)
 from .trace import Hex
 
-__all__ = ["Fluke", "FlukeHandler", "fluke_handlers"]
+__all__ = ["Fluke", "FlukeBehaviour", "FlukeHandler", "HostSink", "fluke_handlers"]
 
 logger = logging.getLogger(__name__)
 
@@ -28,10 +41,126 @@ FlukeHandler = Callable[[Mapping[str, ArgValue]], object]
 INFO_FALLBACK_SECONDS = 1.0
 
 
-def fluke_handlers(config: EmulatorConfig) -> dict[Opcode, FlukeHandler]:
+_WHITE_BALANCE_ON = 0x14 | 0x04  # SET_WHITE_BALANCE writes COMA (protocol.md §3.2)
+_WHITE_BALANCE_OFF = 0x14 & ~0x04
+_ROBOT_ID = {"scribbler": "SCRIBBLER-1", "scribbler2": "SCRIBBLER-2"}
+
+
+class HostSink(Protocol):
+    def __call__(self, data: bytes, *, fluke_reply: bool = False) -> None: ...
+
+
+def _int(args: Mapping[str, ArgValue], name: str) -> int:
+    value = args[name]
+    if not isinstance(value, int):
+        raise TypeError(f"argument {name} should be an int, got {value!r}")
+    return value
+
+
+class FlukeBehaviour:
+    """The Fluke's command handlers, bound to its state (read at call time: tests change it)."""
+
+    def __init__(self, config: EmulatorConfig, state: FlukeState) -> None:
+        self.config = config
+        self.state = state
+
+    def handlers(self) -> dict[Opcode, FlukeHandler]:
+        """One handler per Fluke command of the table (a test checks that none is missing)."""
+        s = self.state
+        return {
+            Opcode.GET_RLE: lambda a: s.runs(),
+            Opcode.GET_IMAGE: self.image,
+            Opcode.GET_WINDOW: lambda a: s.window_bytes(_int(a, "window")),
+            Opcode.GET_DONGLE_L_IR: lambda a: s.obstacle[0],
+            Opcode.GET_DONGLE_C_IR: lambda a: s.obstacle[1],
+            Opcode.GET_DONGLE_R_IR: lambda a: s.obstacle[2],
+            Opcode.GET_WINDOW_LIGHT: lambda a: s.window_light(_int(a, "window")),
+            Opcode.GET_BATTERY: lambda a: s.battery,
+            Opcode.GET_SERIAL_MEM: lambda a: s.memory(_int(a, "page"), _int(a, "offset")),
+            Opcode.GET_SCRIB_PROGRAM: self.program_byte,
+            Opcode.GET_CAM_PARAM: lambda a: s.camera.get(_int(a, "address"), 0),
+            Opcode.GET_BLOB_WINDOW: lambda a: s.blob_in(s.window(_int(a, "window"))),
+            Opcode.GET_BLOB: lambda a: s.blob_in(),
+            Opcode.SET_DONGLE_LED_ON: partial(self.set, "front_led", True),
+            Opcode.SET_DONGLE_LED_OFF: partial(self.set, "front_led", False),
+            Opcode.SET_RLE: self.set_rle,
+            Opcode.SET_DONGLE_IR: lambda a: self.set("ir_power", _int(a, "power"), a),
+            Opcode.SET_SERIAL_MEM: self.write_memory,
+            Opcode.SET_SERIAL_ERASE: self.erase_page,
+            Opcode.SET_DIMMER_LED: lambda a: self.set("back_led", _int(a, "value"), a),
+            Opcode.SET_WINDOW: self.set_window,
+            Opcode.SET_FORWARDNESS: self.set_forwardness,
+            Opcode.SET_WHITE_BALANCE: partial(self.set_camera, COMA, _WHITE_BALANCE_ON),
+            Opcode.SET_NO_WHITE_BALANCE: partial(self.set_camera, COMA, _WHITE_BALANCE_OFF),
+            Opcode.SET_CAM_PARAM: lambda a: self.set_camera(_int(a, "address"), _int(a, "value"), a),
+            Opcode.GET_JPEG_GRAY_HEADER: lambda a: s.scene.jpeg(color=False)[0],
+            Opcode.GET_JPEG_GRAY_SCAN: partial(self.scan, False),
+            Opcode.GET_JPEG_COLOR_HEADER: lambda a: s.scene.jpeg(color=True)[0],
+            Opcode.GET_JPEG_COLOR_SCAN: partial(self.scan, True),
+            Opcode.GET_VERSION: lambda a: "fluke:" + self.config.fluke_version,
+            Opcode.GET_IR_MESSAGE: self.ir_message,
+            Opcode.SEND_IR_MESSAGE: self.send_ir,
+            Opcode.SET_IR_EMITTERS: lambda a: self.set("ir_emitters", _int(a, "mask"), a),
+            # the real Fluke also resets the robot here (protocol.md §3.2); the emulator only answers
+            Opcode.GET_ROBOT_ID: lambda a: _ROBOT_ID[self.config.robot],
+        }
+
+    def set(self, name: str, value: object, args: Mapping[str, ArgValue]) -> None:
+        setattr(self.state, name, value)
+
+    def image(self, args: Mapping[str, ArgValue]) -> bytes:
+        self.state.pictures += 1
+        return self.state.scene.frame()
+
+    def scan(self, color: bool, args: Mapping[str, ArgValue]) -> JpegScan:
+        self.state.pictures += 1
+        stamp = self.state.pictures * 1000
+        return JpegScan(self.state.scene.jpeg(color)[1], (stamp, stamp + 40, stamp + 80))
+
+    def program_byte(self, args: Mapping[str, ArgValue]) -> int:
+        frame = self.state.scene.frame()  # the program buffer is the image buffer (protocol.md §3.2)
+        return frame[_int(args, "address") % len(frame)]
+
+    def set_rle(self, args: Mapping[str, ArgValue]) -> None:
+        self.state.rle_settings = (_int(args, "delay"), _int(args, "threshold"))
+        names = ("y_low", "y_high", "u_low", "u_high", "v_low", "v_high")
+        self.state.colour_box = ColourBox(*(_int(args, n) for n in names))
+
+    def set_window(self, args: Mapping[str, ArgValue]) -> None:
+        names = ("x_low", "y_low", "x_high", "y_high", "x_step", "y_step")
+        self.state.windows[_int(args, "window")] = WindowSpec(*(_int(args, n) for n in names))
+
+    def write_memory(self, args: Mapping[str, ArgValue]) -> None:
+        self.state.serial_memory[(_int(args, "page"), _int(args, "offset"))] = _int(args, "value")
+
+    def erase_page(self, args: Mapping[str, ArgValue]) -> None:
+        page = _int(args, "page")
+        for key in [k for k in self.state.serial_memory if k[0] == page]:
+            del self.state.serial_memory[key]
+
+    def set_forwardness(self, args: Mapping[str, ArgValue]) -> None:
+        # 0 writes 0xDF to (0, 0): scribbler-forward; the rewrite follows at once (protocol.md §3.2)
+        fluke_forward = bool(_int(args, "fluke_forward"))
+        self.state.serial_memory[(0, 0)] = FLUKE_FORWARD_MARK if fluke_forward else SCRIBBLER_FORWARD_MARK
+        self.state.fluke_forward = fluke_forward
+
+    def set_camera(self, address: int, value: int, args: Mapping[str, ArgValue]) -> None:
+        self.state.camera[address] = value
+
+    def ir_message(self, args: Mapping[str, ArgValue]) -> bytes:
+        message, self.state.ir_inbox = self.state.ir_inbox, b""
+        return message
+
+    def send_ir(self, args: Mapping[str, ArgValue]) -> None:
+        message = args["message"]
+        assert isinstance(message, bytes)
+        self.state.ir_sent.append(message)
+
+
+def fluke_handlers(config: EmulatorConfig, state: FlukeState | None = None) -> dict[Opcode, FlukeHandler]:
     """The Fluke's own commands, keyed by opcode: each takes the decoded arguments and returns the value
-    for the command's reply codec. The table has no Target.FLUKE commands yet (issue 6 adds them)."""
-    return {}
+    for the command's reply codec."""
+    return FlukeBehaviour(config, state if state is not None else FlukeState.factory(config)).handlers()
 
 
 class Fluke:
@@ -40,13 +169,14 @@ class Fluke:
     def __init__(
         self,
         config: EmulatorConfig,
-        to_host: Callable[[bytes], None],
+        to_host: HostSink,
         to_robot: Callable[[bytes], None],
         on_request: Callable[[bytes], None],
         label: str = "emulator",
     ) -> None:
         self.config = config
-        self.handlers: dict[Opcode, FlukeHandler] = fluke_handlers(config)
+        self.state = FlukeState.factory(config)
+        self.handlers: dict[Opcode, FlukeHandler] = fluke_handlers(config, self.state)
         self.lookup: Callable[[int], Command[Any] | None] = by_opcode
         self.label = label
         self.relaying = False
@@ -79,6 +209,8 @@ class Fluke:
         self._to_host(data)
 
     def power_on(self) -> None:
+        # the orientation is read from flash at boot (protocol.md §2.3)
+        self.state.fluke_forward = self.state.memory(0, 0) != SCRIBBLER_FORWARD_MARK
         self._rx_event = asyncio.Event()
         self._rx.clear()
         self.relaying = False
@@ -115,25 +247,26 @@ class Fluke:
 
     async def _serve(self, cmd: Command[Any], first: int) -> None:
         request = bytearray([first])
-        while len(request) < cmd.request_size:
-            request += await self._take(cmd.request_size - len(request))
+        # the Fluke reads its arguments one by one, blocking until they arrive (protocol.md §2.2)
+        while (size := cmd.request_length(bytes(request))) is None or len(request) < size:
+            request += await self._take(1 if size is None else size - len(request))
         self._on_request(bytes(request))
         logger.debug("%s: fluke command %s", self.label, Hex(request))
         handler = self.handlers.get(cmd.opcode)
         if handler is None:
             logger.warning("%s: no emulator handler for Fluke command %s", self.label, cmd.name)
             return
-        args = cmd.decode_request(bytes(request))
-        value = handler(args)
-        delay = cmd.reply_delay(args)
-        if delay > 0:
-            await asyncio.sleep(delay)
-        self._to_host(cmd.reply.encode(value))
+        # Not cmd.reply_delay: that is the client's allowance for a slow Bluetooth transfer; here the
+        # transfer takes its time on the paced line (EmulatorConfig.fluke_baud).
+        value = handler(cmd.decode_request(bytes(request)))
+        reply = cmd.reply.encode(value)
+        if reply:
+            self._to_host(reply, fluke_reply=True)
 
     async def _forward_packet(self, first: int) -> None:
         self.relaying = True  # the first robot command opens the relay (protocol.md §2.3)
         packet = bytearray([first])
-        if first == Opcode.SET_MOTORS and self.config.fluke_forward:
+        if first == Opcode.SET_MOTORS and self.state.fluke_forward:
             while len(packet) < 3:
                 packet += await self._take(3 - len(packet))
             # fluke-forward orientation: left/right swapped and mirrored, 200 - x (protocol.md §2.3);

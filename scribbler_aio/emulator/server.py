@@ -45,6 +45,8 @@ class Emulator:
         byte_time = self.config.byte_time
         self._inbound = SerialLine(self._deliver_from_host, byte_time)
         self._outbound = SerialLine(self._write_to_host, byte_time)
+        # the Fluke's own replies (pictures) leave at its Bluetooth UART's rate, not the robot's
+        self._fluke_outbound = SerialLine(self._write_to_host, self.config.fluke_byte_time)
         self._host_write: Callable[[bytes], None] | None = None
         self.firmware = RobotFirmware(self.config, state, self._from_robot, self._robot_packet)
         self.fluke: Fluke | None = None
@@ -80,9 +82,9 @@ class Emulator:
 
     # -- the wire --------------------------------------------------------------------------------------
 
-    def send_to_host(self, data: bytes) -> None:
+    def send_to_host(self, data: bytes, *, fluke_reply: bool = False) -> None:
         """Every host-bound byte, robot's or Fluke's, passes here: the hook point for a fault plan."""
-        self._outbound.send(data)
+        (self._fluke_outbound if fluke_reply else self._outbound).send(data)
 
     def _from_host(self, data: bytes) -> None:
         self.bytes_in += len(data)
@@ -154,6 +156,8 @@ class Emulator:
             jobs.append(self.fluke.run())
         if self.config.baud is not None:
             jobs += [self._inbound.run(), self._outbound.run()]
+            if self.fluke is not None:
+                jobs.append(self._fluke_outbound.run())
         tasks = [asyncio.create_task(job, name=f"emulator {port}") for job in jobs]
         for task in tasks:
             task.add_done_callback(_log_crash)
@@ -167,6 +171,7 @@ class Emulator:
             self._host_write = None
             self._inbound.clear()
             self._outbound.clear()
+            self._fluke_outbound.clear()
             logger.info("%s: emulator stopped", port)
         failures = [r for r in results if isinstance(r, Exception)]
         if failures:

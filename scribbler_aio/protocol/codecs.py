@@ -7,12 +7,21 @@ from dataclasses import dataclass
 from typing import Generic, TypeVar
 
 from ..errors import ProtocolError
-from .models import BinarySensors, SensorReading
-from .shapes import Fixed, Line, NoReply, ReplyShape
+from .models import BinarySensors, JpegScan, SensorReading
+from .shapes import Fixed, LengthPrefixed, Line, NoReply, ReplyShape, UntilMarker
 
 __all__ = [
     "BINARY_SENSORS",
+    "BLOB",
     "BYTES8",
+    "FLUKE_VERSION_LINE",
+    "IMAGE_FRAME",
+    "IR_MESSAGE",
+    "JPEG_HEADER",
+    "JPEG_SCAN",
+    "RUN_LENGTHS",
+    "S16",
+    "U24",
     "INFO_LINE",
     "NOTHING",
     "SENSOR_BLOCK",
@@ -22,6 +31,7 @@ __all__ = [
     "U16",
     "U16_TRIPLE",
     "Param",
+    "RawBytes",
     "ReplyCodec",
 ]
 
@@ -38,9 +48,20 @@ class Param:
     size: int = 1
     maximum: int | None = None
     raw: bool = False  # a byte string of exactly ``size`` bytes rather than an integer
+    # a byte string preceded by its length in ``size`` bytes (SEND_IR_MESSAGE: n, then n bytes);
+    # ``maximum`` bounds the length. The only variable-length request argument (protocol.md §3.2).
+    counted: bool = False
 
     def encode(self, value: ArgValue) -> bytes:
+        if self.counted:
+            top = self.maximum if self.maximum is not None else (1 << (8 * self.size)) - 1
+            if not isinstance(value, bytes | bytearray) or len(value) > top:
+                raise ValueError(f"{self.name} must be at most {top} bytes, got {value!r}")
+            return len(value).to_bytes(self.size, "big") + bytes(value)
         if self.raw:
+            if not isinstance(value, bytes | bytearray) or len(value) != self.size:
+                raise ValueError(f"{self.name} must be {self.size} bytes, got {value!r}")
+
             if not isinstance(value, bytes | bytearray) or len(value) != self.size:
                 raise ValueError(f"{self.name} must be {self.size} bytes, got {value!r}")
             return bytes(value)
@@ -54,7 +75,17 @@ class Param:
             raise ValueError(f"{self.name} must be in 0..{top}, got {value}")
         return value.to_bytes(self.size, "big")
 
+    def wire_size(self, data: bytes) -> int | None:
+        """How many bytes this argument takes, given the bytes from its start (None: not known yet)."""
+        if not self.counted:
+            return self.size
+        if len(data) < self.size:
+            return None
+        return self.size + int.from_bytes(data[: self.size], "big")
+
     def decode(self, data: bytes) -> ArgValue:
+        if self.counted:
+            return bytes(data[self.size :])
         if self.raw:
             return bytes(data)
         return int.from_bytes(data, "big")
@@ -218,6 +249,120 @@ class _Nothing(ReplyCodec[None]):
         return b""
 
 
+class _U24(ReplyCodec[int]):
+    shape = Fixed(3)
+
+    def decode(self, data: bytes) -> int:
+        return int.from_bytes(data, "big")
+
+    def encode(self, value: int) -> bytes:
+        return value.to_bytes(3, "big")
+
+
+class _S16(ReplyCodec[int]):
+    """Two's complement, big-endian (GET_DONGLE_IR can be negative, protocol.md §3.2)."""
+
+    shape = Fixed(2)
+
+    def decode(self, data: bytes) -> int:
+        return int.from_bytes(data, "big", signed=True)
+
+    def encode(self, value: int) -> bytes:
+        return value.to_bytes(2, "big", signed=True)
+
+
+class _Blob(ReplyCodec[tuple[int, int, int]]):
+    """GET_BLOB: pixel count (2 bytes), then the blob's centre x (0-255) and y (0-191), one byte each."""
+
+    shape = Fixed(4)
+
+    def decode(self, data: bytes) -> tuple[int, int, int]:
+        return (int.from_bytes(data[0:2], "big"), data[2], data[3])
+
+    def encode(self, value: tuple[int, int, int]) -> bytes:
+        count, x, y = value
+        return count.to_bytes(2, "big") + bytes([x, y])
+
+
+class RawBytes(ReplyCodec[bytes]):
+    """The body as it is (a camera frame, a window's pixels), of any shape."""
+
+    def __init__(self, shape: ReplyShape) -> None:
+        self.shape = shape
+
+    def decode(self, data: bytes) -> bytes:
+        return bytes(data)
+
+    def encode(self, value: bytes) -> bytes:
+        return bytes(value)
+
+
+class _Counted(ReplyCodec[bytes]):
+    """A length-prefixed body; the value is what follows the prefix (a JPEG header, an IR message)."""
+
+    def __init__(self, shape: LengthPrefixed) -> None:
+        self.shape = shape
+        self._prefix = shape
+
+    def decode(self, data: bytes) -> bytes:
+        return bytes(data[self._prefix.prefix_size :])
+
+    def encode(self, value: bytes) -> bytes:
+        if len(value) > self._prefix.limit:
+            raise ValueError(f"at most {self._prefix.limit} bytes fit, got {len(value)}")
+        return len(value).to_bytes(self._prefix.prefix_size, self._prefix.byteorder) + bytes(value)
+
+
+class _RunLengths(ReplyCodec[tuple[int, ...]]):
+    """GET_RLE: a byte count, then 2-byte big-endian run lengths in 4-pixel units, alternating outside /
+    inside the colour box, outside first (protocol.md §3.2, §9 quirk 17)."""
+
+    shape = LengthPrefixed(2, "big", limit=2048)
+
+    def decode(self, data: bytes) -> tuple[int, ...]:
+        body = data[2:]
+        if len(body) % 2:
+            raise ProtocolError(f"GET_RLE body of {len(body)} bytes is not a whole number of 2-byte runs")
+        return tuple(int.from_bytes(body[i : i + 2], "big") for i in range(0, len(body), 2))
+
+    def encode(self, value: tuple[int, ...]) -> bytes:
+        body = b"".join(run.to_bytes(2, "big") for run in value)
+        return len(body).to_bytes(2, "big") + body
+
+
+class _JpegScan(ReplyCodec[JpegScan]):
+    """A JPEG scan: entropy-coded data ending with EOI ``FF D9``, then 3 x uint32 LE timer stamps."""
+
+    shape = UntilMarker(b"\xff\xd9", trailer=12, limit=65536)
+
+    def decode(self, data: bytes) -> JpegScan:
+        body, stamps = bytes(data[:-12]), data[-12:]
+        first, second, third = (int.from_bytes(stamps[i : i + 4], "little") for i in range(0, 12, 4))
+        return JpegScan(body, (first, second, third))
+
+    def encode(self, value: JpegScan) -> bytes:
+        if not value.data.endswith(b"\xff\xd9"):
+            raise ValueError("a JPEG scan ends with FF D9")
+        return value.data + b"".join(t.to_bytes(4, "little") for t in value.timestamps)
+
+
+class _TextLine(ReplyCodec[str]):
+    """A short ASCII line (GET_VERSION's ``fluke:2.9.1\\n``, GET_ROBOT_ID's ``SCRIBBLER-1\\n``)."""
+
+    shape = Line(limit=64)
+
+    def decode(self, data: bytes) -> str:
+        try:
+            return bytes(data).decode("ascii").strip()
+        except UnicodeDecodeError as exc:
+            raise ProtocolError(f"reply line is not ASCII: {bytes(data)!r}") from exc
+
+    def encode(self, value: str) -> bytes:
+        return value.encode("ascii") + b"\n"
+
+
+IMAGE_SIZE = 256 * 192  # GET_IMAGE: one byte per pixel column, V Y U Y groups (protocol.md §3.2)
+
 SENSOR_BLOCK: ReplyCodec[SensorReading] = _SensorBlock()
 BINARY_SENSORS: ReplyCodec[BinarySensors] = _BinarySensors()
 U8: ReplyCodec[int] = _U8()
@@ -228,3 +373,12 @@ U16_TRIPLE: ReplyCodec[tuple[int, int, int]] = _U16Triple()
 BYTES8: ReplyCodec[bytes] = _Bytes8()
 INFO_LINE: ReplyCodec[str] = _InfoLine()
 NOTHING: ReplyCodec[None] = _Nothing()
+U24: ReplyCodec[int] = _U24()
+S16: ReplyCodec[int] = _S16()
+BLOB: ReplyCodec[tuple[int, int, int]] = _Blob()
+IMAGE_FRAME: ReplyCodec[bytes] = RawBytes(Fixed(IMAGE_SIZE))
+RUN_LENGTHS: ReplyCodec[tuple[int, ...]] = _RunLengths()
+JPEG_HEADER: ReplyCodec[bytes] = _Counted(LengthPrefixed(2, "little", limit=4096))
+JPEG_SCAN: ReplyCodec[JpegScan] = _JpegScan()
+IR_MESSAGE: ReplyCodec[bytes] = _Counted(LengthPrefixed(2, "big", limit=1024))
+FLUKE_VERSION_LINE: ReplyCodec[str] = _TextLine()

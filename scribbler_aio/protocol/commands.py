@@ -1,11 +1,13 @@
 """The command table: the single source of truth for every command's bytes, reply and timing.
 
 The client, the emulator, the docs' command list and the tests all read this module; no opcode literal
-appears anywhere else. Facts and their sources are in reference/protocol.md §3.1 (robot commands).
+appears anywhere else. Facts and their sources are in reference/protocol.md §3.1 (robot commands) and
+§3.2 (the Fluke's own commands: unpadded, not echoed, answered by the Fluke; ``Target.FLUKE``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -13,21 +15,42 @@ from typing import Any, Generic, TypeVar
 
 from .codecs import (
     BINARY_SENSORS,
+    BLOB,
     BYTES8,
+    FLUKE_VERSION_LINE,
+    IMAGE_FRAME,
+    IMAGE_SIZE,
     INFO_LINE,
+    IR_MESSAGE,
+    JPEG_HEADER,
+    JPEG_SCAN,
     NOTHING,
+    RUN_LENGTHS,
     SENSOR_BLOCK,
     STATE_PINS,
     U8,
     U8_PAIR,
     U16,
     U16_TRIPLE,
+    U24,
     ArgValue,
     Param,
+    RawBytes,
     ReplyCodec,
 )
+from .shapes import Fixed
 
-__all__ = ["COMMANDS", "PACKET_SIZE", "Command", "Opcode", "Target", "by_name", "by_opcode"]
+__all__ = [
+    "COMMANDS",
+    "FLUKE_BLUETOOTH_BYTES_PER_S",
+    "PACKET_SIZE",
+    "Command",
+    "Opcode",
+    "Target",
+    "by_name",
+    "by_opcode",
+    "window_size",
+]
 
 T = TypeVar("T")
 
@@ -78,6 +101,43 @@ class Opcode(enum.IntEnum):
     SET_SPEAKER = 113
     SET_SPEAKER_2 = 114
     SET_NAME2 = 119
+    # -- the Fluke's own commands (Target.FLUKE, protocol.md §3.2). Left out on purpose: 93
+    # GET_IMAGE_COMPRESSED (defined but not dispatched: the Fluke forwards it to the robot as a packet)
+    # and 140 GET_PASS_N_BYTES (a firmware bug makes it never return: it would hang the Fluke).
+    GET_RLE = 82
+    GET_IMAGE = 83
+    GET_WINDOW = 84
+    GET_DONGLE_L_IR = 85
+    GET_DONGLE_C_IR = 86
+    GET_DONGLE_R_IR = 87
+    GET_WINDOW_LIGHT = 88
+    GET_BATTERY = 89
+    GET_SERIAL_MEM = 90
+    GET_SCRIB_PROGRAM = 91
+    GET_CAM_PARAM = 92
+    GET_BLOB_WINDOW = 94
+    GET_BLOB = 95
+    SET_DONGLE_LED_ON = 116
+    SET_DONGLE_LED_OFF = 117
+    SET_RLE = 118
+    SET_DONGLE_IR = 120
+    SET_SERIAL_MEM = 121
+    SET_SERIAL_ERASE = 125
+    SET_DIMMER_LED = 126
+    SET_WINDOW = 127
+    SET_FORWARDNESS = 128
+    SET_WHITE_BALANCE = 129
+    SET_NO_WHITE_BALANCE = 130
+    SET_CAM_PARAM = 131
+    GET_JPEG_GRAY_HEADER = 135
+    GET_JPEG_GRAY_SCAN = 136
+    GET_JPEG_COLOR_HEADER = 137
+    GET_JPEG_COLOR_SCAN = 138
+    GET_VERSION = 142
+    GET_IR_MESSAGE = 150
+    SEND_IR_MESSAGE = 151
+    SET_IR_EMITTERS = 152
+    GET_ROBOT_ID = 156
 
 
 class Target(enum.Enum):
@@ -94,6 +154,33 @@ def _tone_delay(args: Mapping[str, ArgValue]) -> float:
     duration = args["duration_ms"]
     assert isinstance(duration, int)
     return duration / 1000.0
+
+
+# The host talks to a Fluke over Bluetooth SPP; its UART to the Bluetooth module runs at 460800 baud
+# (protocol.md §1), but SPP throughput is lower and varies. Deadlines allow this conservative rate
+# (a 115200-baud equivalent) for the Fluke's camera transfers, "seconds" per picture (§9 quirk 9).
+FLUKE_BLUETOOTH_BYTES_PER_S = 11_520
+_FRAME_GRAB = 0.5  # a "reliable" grab retakes frames until U/V settle (grab_image_vote)
+_ROBOT_ID_PROBE = 4.0  # GET_ROBOT_ID probes the S1 bootloader, then the Propeller; TITOS waits 4 s
+
+
+def _transfer(size: int, grab: float = _FRAME_GRAB) -> Callable[[Mapping[str, ArgValue]], float]:
+    def delay(args: Mapping[str, ArgValue]) -> float:
+        return grab + size / FLUKE_BLUETOOTH_BYTES_PER_S
+
+    return delay
+
+
+def _robot_id_delay(args: Mapping[str, ArgValue]) -> float:
+    return _ROBOT_ID_PROBE
+
+
+def window_size(x_low: int, y_low: int, x_high: int, y_high: int, x_step: int, y_step: int) -> int:
+    """How many bytes GET_WINDOW answers for a window set with these SET_WINDOW values (bounds
+    inclusive, y outer, x inner, protocol.md §3.2); 0 for an empty window."""
+    if x_step <= 0 or y_step <= 0 or x_high < x_low or y_high < y_low:
+        return 0
+    return ((x_high - x_low) // x_step + 1) * ((y_high - y_low) // y_step + 1)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -121,6 +208,10 @@ class Command(Generic[T]):
     sets_echo_mode: bool = False
     # SOFT_RESET: the robot reboots, the link drains and the robot re-initialises.
     resets_robot: bool = False
+    # SET_FORWARDNESS: the link follows the Fluke's orientation when checking SET_MOTORS echoes.
+    sets_forwardness: bool = False
+    # a side effect a caller must know about before sending it (GET_ROBOT_ID resets the robot)
+    hazard: str = ""
     summary: str = ""
 
     @property
@@ -148,23 +239,51 @@ class Command(Generic[T]):
         values: dict[str, ArgValue] = {}
         pos = 1
         for param in self.params:
-            values[param.name] = param.decode(packet[pos : pos + param.size])
-            pos += param.size
+            size = param.wire_size(packet[pos:]) or param.size
+            values[param.name] = param.decode(packet[pos : pos + size])
+            pos += size
         return values
 
     @property
     def request_size(self) -> int:
+        """The request's length; for SEND_IR_MESSAGE, whose length is in its bytes, the shortest one."""
         if self.target is Target.ROBOT:
             return PACKET_SIZE
         return 1 + sum(p.size for p in self.params)
 
-    def echo_candidates(self, packet: bytes, *, via_fluke: bool) -> tuple[bytes, ...]:
-        """The 9-byte echoes that prove the stream is in sync after sending ``packet``."""
+    def request_length(self, head: bytes) -> int | None:
+        """The whole request's length given its first bytes, or None until enough of them are known
+        (a Fluke reads its arguments one by one and blocks until they arrive, protocol.md §2.2)."""
+        if self.target is Target.ROBOT:
+            return PACKET_SIZE
+        pos = 1
+        for param in self.params:
+            size = param.wire_size(head[pos:])
+            if size is None:
+                return None
+            pos += size
+        return pos
+
+    def sized(self, size: int) -> Command[bytes]:
+        """This command expecting a raw reply of exactly ``size`` bytes (GET_WINDOW's length is the
+        window's, as configured by SET_WINDOW: the table cannot know it)."""
+        return dataclasses.replace(self, reply=RawBytes(Fixed(size)))  # type: ignore[arg-type, return-value]
+
+    def echo_candidates(
+        self, packet: bytes, *, via_fluke: bool, fluke_forward: bool | None = None
+    ) -> tuple[bytes, ...]:
+        """The 9-byte echoes that prove the stream is in sync after sending ``packet``.
+
+        Through a Fluke, SET_MOTORS is echoed as the Fluke rewrote it when it is fluke-forward, exactly
+        as sent when it is scribbler-forward; ``fluke_forward=None`` (not known yet) accepts either.
+        """
         if not self.echoed or self.target is not Target.ROBOT:
             return ()
-        if via_fluke and self.fluke_rewrites_echo:
+        if via_fluke and self.fluke_rewrites_echo and fluke_forward is not False:
             # the robot echoes what it received: [109, 200 - left, 200 - right] (left/right swapped)
             rewritten = bytes([packet[0], (200 - packet[2]) & 0xFF, (200 - packet[1]) & 0xFF]) + packet[3:]
+            if fluke_forward:
+                return (rewritten,)
             if rewritten != packet:
                 return (packet, rewritten)
         return (packet,)
@@ -284,6 +403,120 @@ SET_SPEAKER_2: Command[Any] = Command(
 )
 SET_PASS1: Command[Any] = _robot_set("SET_PASS1", "password bytes 0..7 (persisted)", _CHARS8)
 SET_PASS2: Command[Any] = _robot_set("SET_PASS2", "password bytes 8..15 (persisted)", _CHARS8)
+
+
+# -- the Fluke's own commands (protocol.md §3.2): unpadded, not echoed, no trailer, no GET_ALL --------
+
+
+def _fluke(
+    name: str,
+    reply: ReplyCodec[T],
+    summary: str,
+    *params: Param,
+    idempotent: bool | None = None,
+    **extra: Any,
+) -> Command[T]:
+    pure = name.startswith("GET_") if idempotent is None else idempotent  # only reads may be retried
+    return Command(
+        name, Opcode[name], reply, params, target=Target.FLUKE, idempotent=pure, summary=summary,
+        **extra,
+    )  # fmt: skip
+
+
+_WINDOW = Param("window", maximum=3)
+_PAGE = Param("page", 2, maximum=511)  # 1 Mbit flash: 512 pages x 264 bytes
+_OFFSET = Param("offset", 2, maximum=263)
+_PICTURE = _transfer(IMAGE_SIZE)  # "about 50 KB": a frame, or the largest JPEG scan
+
+GET_RLE: Command[tuple[int, ...]] = _fluke(
+    "GET_RLE", RUN_LENGTHS, "run lengths (4-pixel units) outside/inside the SET_RLE colour box",
+    reply_delay=_transfer(2050),
+)  # fmt: skip
+GET_IMAGE: Command[bytes] = _fluke(
+    "GET_IMAGE", IMAGE_FRAME, "raw 256x192 camera frame, V Y U Y per 4 bytes", reply_delay=_PICTURE
+)
+GET_WINDOW: Command[bytes] = _fluke(
+    "GET_WINDOW", RawBytes(Fixed(window_size(1, 0, 255, 191, 2, 2))),
+    "pixel bytes of a SET_WINDOW window (length = the window's; use `.sized(n)`)", _WINDOW,
+    reply_delay=_PICTURE,
+)  # fmt: skip
+GET_DONGLE_L_IR: Command[int] = _fluke("GET_DONGLE_L_IR", U16, "left obstacle sensor (IR pulse count)")
+GET_DONGLE_C_IR: Command[int] = _fluke("GET_DONGLE_C_IR", U16, "center obstacle sensor")
+GET_DONGLE_R_IR: Command[int] = _fluke("GET_DONGLE_R_IR", U16, "right obstacle sensor")
+GET_WINDOW_LIGHT: Command[int] = _fluke(
+    "GET_WINDOW_LIGHT", U24, "brightness: sum of a window's pixel bytes", _WINDOW,
+    reply_delay=_transfer(0),
+)  # fmt: skip
+GET_BATTERY: Command[int] = _fluke("GET_BATTERY", U16, "battery A/D reading (volts = raw / 20.9813)")
+GET_SERIAL_MEM: Command[int] = _fluke("GET_SERIAL_MEM", U8, "one byte of the Fluke's flash", _PAGE, _OFFSET)
+GET_SCRIB_PROGRAM: Command[int] = _fluke(
+    "GET_SCRIB_PROGRAM", U8, "one byte of the robot-program buffer", Param("address", 2)
+)
+GET_CAM_PARAM: Command[int] = _fluke("GET_CAM_PARAM", U8, "read a camera (OV7649) register", Param("address"))
+GET_BLOB_WINDOW: Command[tuple[int, int, int]] = _fluke(
+    "GET_BLOB_WINDOW", BLOB, "blob (count, x, y) within a window", _WINDOW, reply_delay=_transfer(0)
+)
+GET_BLOB: Command[tuple[int, int, int]] = _fluke(
+    "GET_BLOB", BLOB, "blob of the SET_RLE colour: (pixel count, x, y)", reply_delay=_transfer(0)
+)
+SET_DONGLE_LED_ON: Command[None] = _fluke("SET_DONGLE_LED_ON", NOTHING, "front LED on")
+SET_DONGLE_LED_OFF: Command[None] = _fluke("SET_DONGLE_LED_OFF", NOTHING, "front LED off")
+SET_RLE: Command[None] = _fluke(
+    "SET_RLE", NOTHING, "blob colour box in YUV (Myro sends delay 90, threshold 4)",
+    Param("delay"), Param("threshold"), Param("y_low"), Param("y_high"), Param("u_low"), Param("u_high"),
+    Param("v_low"), Param("v_high"),
+)  # fmt: skip
+SET_DONGLE_IR: Command[None] = _fluke("SET_DONGLE_IR", NOTHING, "obstacle IR emitter power", Param("power"))
+SET_SERIAL_MEM: Command[None] = _fluke(
+    "SET_SERIAL_MEM", NOTHING, "write one byte of the Fluke's flash", _PAGE, _OFFSET, Param("value"),
+    idempotent=False,
+)  # fmt: skip
+SET_SERIAL_ERASE: Command[None] = _fluke(
+    "SET_SERIAL_ERASE", NOTHING, "erase one page of the Fluke's flash", _PAGE, idempotent=False
+)
+SET_DIMMER_LED: Command[None] = _fluke("SET_DIMMER_LED", NOTHING, "back LED brightness", Param("value"))
+SET_WINDOW: Command[None] = _fluke(
+    "SET_WINDOW", NOTHING, "define camera window 0-3 (bounds inclusive, with steps)",
+    _WINDOW, Param("x_low"), Param("y_low"), Param("x_high"), Param("y_high"), Param("x_step"),
+    Param("y_step"),
+)  # fmt: skip
+SET_FORWARDNESS: Command[None] = _fluke(
+    "SET_FORWARDNESS", NOTHING, "1 = fluke-forward (SET_MOTORS rewritten), 0 = scribbler-forward (persisted)",
+    Param("fluke_forward", maximum=_BIT), sets_forwardness=True,
+)  # fmt: skip
+SET_WHITE_BALANCE: Command[None] = _fluke("SET_WHITE_BALANCE", NOTHING, "camera auto white balance on")
+SET_NO_WHITE_BALANCE: Command[None] = _fluke("SET_NO_WHITE_BALANCE", NOTHING, "camera auto white balance off")
+SET_CAM_PARAM: Command[None] = _fluke(
+    "SET_CAM_PARAM", NOTHING, "write a camera (OV7649) register", Param("address"), Param("value")
+)
+GET_JPEG_GRAY_HEADER: Command[bytes] = _fluke(
+    "GET_JPEG_GRAY_HEADER", JPEG_HEADER, "JPEG header (SOI..SOS) of 128x192 gray pictures"
+)
+GET_JPEG_GRAY_SCAN: Command[Any] = _fluke(
+    "GET_JPEG_GRAY_SCAN", JPEG_SCAN, "take a gray JPEG: scan to FF D9 + 12 timer bytes",
+    Param("reliable", maximum=_BIT), reply_delay=_PICTURE,
+)  # fmt: skip
+GET_JPEG_COLOR_HEADER: Command[bytes] = _fluke(
+    "GET_JPEG_COLOR_HEADER", JPEG_HEADER, "JPEG header (SOI..SOS) of 128x192 4:2:2 colour pictures"
+)
+GET_JPEG_COLOR_SCAN: Command[Any] = _fluke(
+    "GET_JPEG_COLOR_SCAN", JPEG_SCAN, "take a colour JPEG: scan to FF D9 + 12 timer bytes",
+    Param("reliable", maximum=_BIT), reply_delay=_PICTURE,
+)  # fmt: skip
+GET_VERSION: Command[str] = _fluke("GET_VERSION", FLUKE_VERSION_LINE, "Fluke firmware line, e.g. fluke:2.9.1")
+GET_IR_MESSAGE: Command[bytes] = _fluke("GET_IR_MESSAGE", IR_MESSAGE, "bytes received by IR (dequeued)")
+SEND_IR_MESSAGE: Command[None] = _fluke(
+    "SEND_IR_MESSAGE", NOTHING, "send bytes by IR through the SET_IR_EMITTERS emitters",
+    Param("message", 1, counted=True), idempotent=False,
+)  # fmt: skip
+SET_IR_EMITTERS: Command[None] = _fluke(
+    "SET_IR_EMITTERS", NOTHING, "IR emitters for messages: bit 0 right, 1 middle, 2 left",
+    Param("mask", maximum=7),
+)  # fmt: skip
+GET_ROBOT_ID: Command[str] = _fluke(
+    "GET_ROBOT_ID", FLUKE_VERSION_LINE, "robot model line, e.g. SCRIBBLER-1",
+    idempotent=False, reply_delay=_robot_id_delay, hazard="resets the robot",
+)  # fmt: skip
 
 COMMANDS: tuple[Command[Any], ...] = tuple(
     value for value in list(globals().values()) if isinstance(value, Command)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-__all__ = ["Announcement", "BinarySensors", "Model", "RobotInfo", "SensorReading"]
+__all__ = ["Announcement", "BinarySensors", "JpegScan", "Model", "RobotInfo", "SensorReading"]
 
 Model = Literal["Scribbler", "Scribbler2"]
 
@@ -74,3 +74,12 @@ class Announcement:
     port: str
     name: str
     seen_at: float
+
+
+@dataclass(frozen=True, slots=True)
+class JpegScan:
+    """A Fluke JPEG scan: ``data`` is the entropy-coded segment through the EOI marker ``FF D9``;
+    ``timestamps`` are the three uint32 timer stamps the Fluke appends (protocol.md §3.2)."""
+
+    data: bytes
+    timestamps: tuple[int, int, int] = (0, 0, 0)

@@ -8,10 +8,11 @@ can never become a valid body (for example a line longer than its bound).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 from ..errors import ProtocolError
 
-__all__ = ["Fixed", "Line", "NoReply", "ReplyShape"]
+__all__ = ["Fixed", "LengthPrefixed", "Line", "NoReply", "ReplyShape", "UntilMarker"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,4 +61,53 @@ class NoReply:
         return 0
 
 
-ReplyShape = Fixed | Line | NoReply
+@dataclass(frozen=True, slots=True)
+class LengthPrefixed:
+    """A ``prefix_size``-byte count, then that many bytes, then ``extra`` more (Fluke GET_RLE and
+    GET_IR_MESSAGE: 2 bytes big-endian; the JPEG headers: 2 bytes little-endian, protocol.md §3.2).
+    A count above ``limit`` can never be valid: the Fluke's buffers are bounded."""
+
+    prefix_size: int = 2
+    byteorder: Literal["big", "little"] = "big"
+    limit: int = 2048
+    extra: int = 0
+
+    def complete_length(self, buf: bytes | bytearray) -> int | None:
+        if len(buf) < self.prefix_size:
+            return None
+        count = int.from_bytes(buf[: self.prefix_size], self.byteorder)
+        if count > self.limit:
+            raise ProtocolError(f"length prefix {count} exceeds the limit of {self.limit} bytes")
+        total = self.prefix_size + count + self.extra
+        return total if len(buf) >= total else None
+
+    @property
+    def max_size(self) -> int:
+        return self.prefix_size + self.limit + self.extra
+
+
+@dataclass(frozen=True, slots=True)
+class UntilMarker:
+    """Bytes up to and including ``marker``, then ``trailer`` more: a Fluke JPEG scan ends with EOI
+    ``FF D9`` (unambiguous thanks to FF 00 byte stuffing) and 12 bytes of timer stamps (§9 quirk 15).
+    No marker within ``limit`` bytes means the stream is lost."""
+
+    marker: bytes = b"\xff\xd9"
+    trailer: int = 12
+    limit: int = 65536
+
+    def complete_length(self, buf: bytes | bytearray) -> int | None:
+        end = buf.find(self.marker, 0, self.limit)
+        if end >= 0:
+            total = end + len(self.marker) + self.trailer
+            return total if len(buf) >= total else None
+        if len(buf) >= self.limit:
+            raise ProtocolError(f"no {self.marker.hex(' ')} marker within {self.limit} bytes")
+        return None
+
+    @property
+    def max_size(self) -> int:
+        return self.limit + self.trailer
+
+
+ReplyShape = Fixed | Line | NoReply | LengthPrefixed | UntilMarker

@@ -1,0 +1,141 @@
+"""The emulated Fluke camera: a deterministic synthetic scene, and what the Fluke's vision code computes
+from it (reference/protocol.md §3.2): the raw VYUY frame, JPEGs, window sums, run lengths and blobs.
+
+The scene is 256x192 RGB: eight colour bars (white, yellow, cyan, green, magenta, red, blue, black, 32
+columns each) over the top 128 rows and an eight-step gray ramp below, so tests can check pixels and
+Myro's default blob colour box matches exactly the red bar.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+from .jpeg import encode_gray, encode_ycbcr422, rgb_to_ycbcr
+
+__all__ = ["HEIGHT", "WIDTH", "ColourBox", "Scene", "WindowSpec"]
+
+WIDTH = 256
+HEIGHT = 192
+JPEG_WIDTH = 128  # a Fluke 1 JPEG is 128x192 (protocol.md §9 quirk 16)
+
+BARS: tuple[tuple[int, int, int], ...] = (
+    (255, 255, 255),
+    (255, 255, 0),
+    (0, 255, 255),
+    (0, 255, 0),
+    (255, 0, 255),
+    (255, 0, 0),
+    (0, 0, 255),
+    (0, 0, 0),
+)
+BAR_ROWS = 128
+GRAY_STEPS = tuple(round(i * 255 / 7) for i in range(8))
+
+
+@dataclass(frozen=True, slots=True)
+class WindowSpec:
+    """SET_WINDOW's values: inclusive bounds, steps."""
+
+    x_low: int = 0
+    y_low: int = 0
+    x_high: int = 0
+    y_high: int = 0
+    x_step: int = 0
+    y_step: int = 0
+
+    def positions(self) -> list[tuple[int, int]]:
+        """(x, y) of the window's bytes in firmware order (y outer, x inner); none if empty."""
+        if self.x_step <= 0 or self.y_step <= 0:
+            return []
+        xs = range(self.x_low, min(self.x_high, WIDTH - 1) + 1, self.x_step)
+        ys = range(self.y_low, min(self.y_high, HEIGHT - 1) + 1, self.y_step)
+        return [(x, y) for y in ys for x in xs]
+
+
+@dataclass(frozen=True, slots=True)
+class ColourBox:
+    """SET_RLE's YUV box (the delay and smoothing threshold do not change the emulated result)."""
+
+    y_low: int = 0
+    y_high: int = 255
+    u_low: int = 51
+    u_high: int = 136
+    v_low: int = 190
+    v_high: int = 255
+
+    def contains(self, y: int, u: int, v: int) -> bool:
+        return (
+            self.y_low <= y <= self.y_high
+            and self.u_low <= u <= self.u_high
+            and self.v_low <= v <= self.v_high
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class Scene:
+    """What the camera sees. Frozen, so its frame and JPEGs are computed once and cached."""
+
+    bars: tuple[tuple[int, int, int], ...] = BARS
+    bar_rows: int = BAR_ROWS
+    gray_steps: tuple[int, ...] = GRAY_STEPS
+
+    def pixel(self, x: int, y: int) -> tuple[int, int, int]:
+        """The true RGB colour at column ``x``, row ``y``."""
+        if y < self.bar_rows:
+            return self.bars[x * len(self.bars) // WIDTH]
+        g = self.gray_steps[x * len(self.gray_steps) // WIDTH]
+        return (g, g, g)
+
+    def rgb(self) -> bytes:
+        return _rgb(self)
+
+    def frame(self) -> bytes:
+        """GET_IMAGE's 49152 bytes: per 4 columns ``V Y1 U Y2`` (Y1 of the first two columns, Y2 of the
+        last two, U and V of all four)."""
+        return _frame(self)
+
+    def jpeg(self, color: bool) -> tuple[bytes, bytes]:
+        """``(header, scan)`` of the 128x192 JPEG the Fluke sends (each pair of columns averaged)."""
+        return _jpeg(self, color)
+
+    def units(self) -> list[tuple[int, int, int]]:
+        """(Y1, U, V) of every 4-pixel unit, row-major: what the run-length code classifies."""
+        frame = self.frame()
+        return [(frame[i + 1], frame[i + 2], frame[i]) for i in range(0, len(frame), 4)]
+
+
+@functools.lru_cache(maxsize=8)
+def _rgb(scene: Scene) -> bytes:
+    return bytes(c for y in range(HEIGHT) for x in range(WIDTH) for c in scene.pixel(x, y))
+
+
+def _ycc(scene: Scene) -> list[tuple[int, int, int]]:
+    return [rgb_to_ycbcr(*scene.pixel(x, y)) for y in range(HEIGHT) for x in range(WIDTH)]
+
+
+@functools.lru_cache(maxsize=8)
+def _frame(scene: Scene) -> bytes:
+    ycc = _ycc(scene)
+    out = bytearray()
+    for i in range(0, len(ycc), 4):
+        group = ycc[i : i + 4]
+        y1 = (group[0][0] + group[1][0] + 1) // 2
+        y2 = (group[2][0] + group[3][0] + 1) // 2
+        u = (sum(p[1] for p in group) + 2) // 4
+        v = (sum(p[2] for p in group) + 2) // 4
+        out += bytes([v, y1, u, y2])
+    return bytes(out)
+
+
+@functools.lru_cache(maxsize=8)
+def _jpeg(scene: Scene, color: bool) -> tuple[bytes, bytes]:
+    ycc = _ycc(scene)
+    pairs = [(ycc[i], ycc[i + 1]) for i in range(0, len(ycc), 2)]  # 128 columns: average each pair
+    y = bytes((a[0] + b[0] + 1) // 2 for a, b in pairs)
+    if not color:
+        return encode_gray(y, JPEG_WIDTH, HEIGHT)
+    quads = [(ycc[i : i + 4]) for i in range(0, len(ycc), 4)]  # 4:2:2 chroma: one sample per 4 columns
+    cb = bytes((sum(p[1] for p in q) + 2) // 4 for q in quads)
+    cr = bytes((sum(p[2] for p in q) + 2) // 4 for q in quads)
+    return encode_ycbcr422(y, cb, cr, JPEG_WIDTH, HEIGHT)

@@ -1,0 +1,107 @@
+"""The emulated Fluke's memory and sensors: settable by tests, inspected after commands."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .camera import ColourBox, Scene, WindowSpec
+from .config import EmulatorConfig
+
+__all__ = ["DEFAULT_BATTERY", "FlukeState", "SCRIBBLER_FORWARD_MARK"]
+
+DEFAULT_BATTERY = round(7.5 * 20.9813)  # raw A/D of a fresh set of batteries (protocol.md §10)
+SCRIBBLER_FORWARD_MARK = 0xDF  # serial memory (0, 0): 0xDF = scribbler-forward (protocol.md §2.3)
+FLUKE_FORWARD_MARK = 0x00
+ERASED = 0xFF  # a flash byte never written
+RLE_BUFFER = 2048  # the Fluke's run-length buffer, in bytes (vision.c)
+COMA, COMB = 0x12, 0x13
+COMA_WHITE_BALANCE = 0x04
+
+
+@dataclass(slots=True)
+class FlukeState:
+    """Mutable on purpose. ``battery`` is GET_BATTERY's raw value (volts x 20.9813); ``obstacle`` the
+    left/center/right IR pulse counts; ``bright`` and ``blob``, when set, override what the camera code
+    computes from the ``scene``; ``serial_memory`` maps (page, offset) to bytes (0xFF = erased);
+    ``fluke_forward`` is the orientation the firmware uses for the SET_MOTORS rewrite."""
+
+    battery: int = DEFAULT_BATTERY
+    obstacle: tuple[int, int, int] = (120, 560, 40)
+    bright: tuple[int, int, int] | None = None
+    blob: tuple[int, int, int] | None = None
+    scene: Scene = field(default_factory=Scene)
+    ir_power: int = 135  # the Fluke's boot value
+    front_led: bool = False
+    back_led: int = 0
+    camera: dict[int, int] = field(default_factory=lambda: {COMA: 0x14, COMB: 0xA3})
+    windows: dict[int, WindowSpec] = field(default_factory=dict)
+    colour_box: ColourBox = field(default_factory=ColourBox)
+    rle_settings: tuple[int, int] = (90, 4)  # delay, threshold
+    serial_memory: dict[tuple[int, int], int] = field(default_factory=dict)
+    fluke_forward: bool = True
+    ir_emitters: int = 0
+    ir_inbox: bytes = b""  # what the Fluke "received" by IR; GET_IR_MESSAGE dequeues it
+    ir_sent: list[bytes] = field(default_factory=list)
+    pictures: int = 0  # JPEG scans and raw frames sent
+
+    @classmethod
+    def factory(cls, config: EmulatorConfig) -> FlukeState:
+        state = cls(fluke_forward=config.fluke_forward)
+        state.serial_memory[(0, 0)] = FLUKE_FORWARD_MARK if config.fluke_forward else SCRIBBLER_FORWARD_MARK
+        return state
+
+    @property
+    def white_balance(self) -> bool:
+        return bool(self.camera.get(COMA, 0) & COMA_WHITE_BALANCE)
+
+    def memory(self, page: int, offset: int) -> int:
+        return self.serial_memory.get((page, offset), ERASED)
+
+    # -- what the vision code computes (protocol.md §3.2) ------------------------------------------------
+
+    def window(self, index: int) -> WindowSpec:
+        return self.windows.get(index, WindowSpec())
+
+    def window_bytes(self, index: int) -> bytes:
+        frame = self.scene.frame()
+        return bytes(frame[y * 256 + x] for x, y in self.window(index).positions())
+
+    def window_light(self, index: int) -> int:
+        if self.bright is not None and 0 <= index < 3:
+            return self.bright[index]
+        return min(sum(self.window_bytes(index)), (1 << 24) - 1)
+
+    def runs(self) -> tuple[int, ...]:
+        """Run lengths over the frame's 4-pixel units, row-major, outside the colour box first."""
+        runs: list[int] = []
+        inside = False
+        count = 0
+        for y, u, v in self.scene.units():
+            if self.colour_box.contains(y, u, v) != inside:
+                runs.append(count)
+                inside = not inside
+                count = 0
+            count += 1
+        runs.append(count)
+        return tuple(runs[: RLE_BUFFER // 2])
+
+    def blob_in(self, window: WindowSpec | None = None) -> tuple[int, int, int]:
+        """(pixel count, mean x, mean y) of the pixels whose unit is inside the colour box."""
+        if window is None and self.blob is not None:
+            return self.blob
+        frame = self.scene.frame()
+        count = sx = sy = 0
+        for i in range(0, len(frame), 4):
+            if not self.colour_box.contains(frame[i + 1], frame[i + 2], frame[i]):
+                continue
+            x0, y = (i % 256), i // 256
+            for x in range(x0, x0 + 4):
+                if window is None or (
+                    window.x_low <= x <= window.x_high and window.y_low <= y <= window.y_high
+                ):
+                    count += 1
+                    sx += x
+                    sy += y
+        if not count:
+            return (0, 0, 0)
+        return (min(count, 0xFFFF), sx // count, sy // count)

@@ -1,0 +1,323 @@
+"""The IPRE Fluke's own features, as a mixin of :class:`~scribbler_aio.robot.Robot`: camera, obstacle and
+brightness sensors, battery, LEDs, IR, orientation (reference/protocol.md §3.2, §5).
+
+Fluke commands share the robot's link, so they are serialised with robot commands and can never
+corrupt each other. Every method raises :class:`FlukeRequiredError` before writing anything when the
+robot was connected without a Fluke.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Literal, TypeVar, overload
+
+from .errors import FlukeRequiredError
+from .picture import Picture, PictureMode, picture_from_jpeg, picture_from_vyuy
+from .protocol import commands as cmds
+from .protocol.codecs import ArgValue
+from .protocol.commands import Command, window_size
+from .protocol.models import JpegScan
+
+if TYPE_CHECKING:
+    from .link import Link
+
+__all__ = ["BATTERY_DIVISOR", "FlukeMixin", "Forwardness", "Window"]
+
+_log = logging.getLogger(__name__)
+T = TypeVar("T")
+
+Position = Literal["left", "center", "right"]
+Forwardness = Literal["fluke", "scribbler"]
+
+BATTERY_DIVISOR = 20.9813  # GET_BATTERY raw A/D counts per volt (protocol.md §3.2)
+SCRIBBLER_FORWARD_MARK = 0xDF  # serial memory (0, 0) = 0xDF: scribbler-forward; anything else: fluke
+_POSITIONS: tuple[Position, ...] = ("left", "center", "right")
+_OBSTACLE: dict[str, Command[int]] = {
+    "left": cmds.GET_DONGLE_L_IR,
+    "center": cmds.GET_DONGLE_C_IR,
+    "right": cmds.GET_DONGLE_R_IR,
+}
+_WINDOW_FIELDS = ("x_low", "y_low", "x_high", "y_high", "x_step", "y_step")
+_WINDOW_OF: dict[str, int] = {"left": 0, "center": 1, "right": 2}
+# OV7649 registers Myro sets at connect (protocol.md §4.1, Appendix A)
+CAMERA_COMA = 0x12
+CAMERA_COMB = 0x13
+_COMA_DEFAULT = 0x14
+_COMB_DEFAULT = 0xA3 | 3
+_DONGLE_IR_DEFAULT = 135
+_RLE_DELAY = 90  # "Bad Things happen if not 90" (Myro)
+_BLOB_DEFAULT = (0, 255, 51, 136, 190, 255)  # Myro's default SET_RLE box: y, u, v bounds (reddish)
+_BLOB_THRESHOLD = 4
+
+
+@dataclass(frozen=True, slots=True)
+class Window:
+    """A camera window as SET_WINDOW defines it: inclusive bounds and steps."""
+
+    x_low: int
+    y_low: int
+    x_high: int
+    y_high: int
+    x_step: int = 1
+    y_step: int = 1
+
+    @property
+    def size(self) -> int:
+        """How many bytes GET_WINDOW answers for it."""
+        return window_size(self.x_low, self.y_low, self.x_high, self.y_high, self.x_step, self.y_step)
+
+    def args(self) -> tuple[int, int, int, int, int, int]:
+        return (self.x_low, self.y_low, self.x_high, self.y_high, self.x_step, self.y_step)
+
+
+# getBright's three windows (Myro, Appendix A): left, center and right thirds, every other column
+BRIGHT_WINDOWS = (Window(3, 0, 128, 191, 2, 1), Window(65, 0, 190, 191, 2, 1), Window(129, 0, 254, 191, 2, 1))
+
+
+@dataclass(slots=True)
+class _FlukeSession:
+    """What this connection knows about its Fluke: cleared at every (re)connect."""
+
+    jpeg_headers: dict[int, bytes] = field(default_factory=dict)  # by header opcode, fetched once
+    windows: dict[int, Window] = field(default_factory=dict)
+
+
+def _byte(value: int, name: str, top: int = 255) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= top:
+        raise ValueError(f"{name} must be an int in 0..{top}, got {value!r}")
+    return value
+
+
+def _pick(position: str, table: dict[str, T]) -> T:
+    try:
+        return table[position]
+    except (KeyError, TypeError):
+        raise ValueError(f"position must be one of {', '.join(map(repr, table))}; got {position!r}") from None
+
+
+class FlukeMixin:
+    """Fluke methods of :class:`~scribbler_aio.robot.Robot`; they use the robot's link."""
+
+    _fluke_session: _FlukeSession | None = None
+
+    if TYPE_CHECKING:
+        port: str
+
+        @property
+        def has_fluke(self) -> bool: ...
+
+        def _require_link(self, *, check_open: bool = True) -> Link: ...
+
+    # -- plumbing -----------------------------------------------------------------------------------
+
+    def _fluke_link(self) -> Link:
+        link = self._require_link()
+        if not self.has_fluke:
+            raise FlukeRequiredError(f"{self.port}: this needs a Fluke, and none was found at connect")
+        return link
+
+    async def _fluke(self, command: Command[T], *args: ArgValue) -> T:
+        return await self._fluke_link().request(command, *args)
+
+    def _session(self) -> _FlukeSession:
+        if self._fluke_session is None:
+            self._fluke_session = _FlukeSession()
+        return self._fluke_session
+
+    async def _initialize_fluke(self) -> None:
+        """Myro's Fluke set-up at connect (protocol.md §4.1, Appendix A): camera registers, the three
+        brightness windows, IR power, the blob colour box; then read the orientation so SET_MOTORS
+        echoes are checked exactly. Nothing happens without a Fluke."""
+        link = self._require_link()
+        self._fluke_session = _FlukeSession()
+        link.fluke_forward = None
+        if not self.has_fluke:
+            return
+        await self.set_camera_param(CAMERA_COMA, _COMA_DEFAULT)
+        await self.set_camera_param(CAMERA_COMB, _COMB_DEFAULT)
+        for index, window in enumerate(BRIGHT_WINDOWS):
+            await self.set_window(index, window)
+        await self.set_ir_power(_DONGLE_IR_DEFAULT)
+        await self.configure_blob(*_BLOB_DEFAULT)
+        await self.get_forwardness()
+
+    # -- sensors ------------------------------------------------------------------------------------
+
+    async def get_battery(self) -> float:
+        """The battery voltage (GET_BATTERY raw / 20.9813)."""
+        return await self._fluke(cmds.GET_BATTERY) / BATTERY_DIVISOR
+
+    @overload
+    async def get_obstacle(self) -> tuple[int, int, int]: ...
+    @overload
+    async def get_obstacle(self, position: Position) -> int: ...
+    async def get_obstacle(self, position: Position | None = None) -> int | tuple[int, int, int]:
+        """The Fluke's IR obstacle sensors (pulse counts, larger = nearer): all three, or one of
+        "left", "center", "right"."""
+        if position is not None:
+            sensor: Command[int] = _pick(position, _OBSTACLE)
+            return await self._fluke(sensor)
+        self._fluke_link()
+        left, center, right = [await self._fluke(_OBSTACLE[p]) for p in _POSITIONS]
+        return (left, center, right)
+
+    @overload
+    async def get_bright(self) -> tuple[int, int, int]: ...
+    @overload
+    async def get_bright(self, position: Position) -> int: ...
+    async def get_bright(self, position: Position | None = None) -> int | tuple[int, int, int]:
+        """Camera brightness: the sum of the pixel bytes in the left, center and right windows set up
+        at connect (larger = brighter), or one of them."""
+        if position is not None:
+            window: int = _pick(position, _WINDOW_OF)
+            return await self._fluke(cmds.GET_WINDOW_LIGHT, window)
+        self._fluke_link()
+        left, center, right = [await self._fluke(cmds.GET_WINDOW_LIGHT, i) for i in range(3)]
+        return (left, center, right)
+
+    async def get_blob(self) -> tuple[int, int, int]:
+        """``(count, x, y)``: how many pixels match the blob colour box, and their centre (x 0-255,
+        y 0-191)."""
+        return await self._fluke(cmds.GET_BLOB)
+
+    async def get_blob_runs(self) -> tuple[int, ...]:
+        """GET_RLE: run lengths in 4-pixel units, alternating outside / inside the colour box, outside
+        first (protocol.md §9 quirk 17)."""
+        return await self._fluke(cmds.GET_RLE)
+
+    async def configure_blob(
+        self,
+        y_low: int = 0,
+        y_high: int = 255,
+        u_low: int = 0,
+        u_high: int = 255,
+        v_low: int = 0,
+        v_high: int = 255,
+        *,
+        threshold: int = _BLOB_THRESHOLD,
+    ) -> None:
+        """The YUV colour box of get_blob() and GET_RLE (SET_RLE; Myro's configureBlob)."""
+        bounds = (y_low, y_high, u_low, u_high, v_low, v_high)
+        names = ("y_low", "y_high", "u_low", "u_high", "v_low", "v_high")
+        for value, name in zip(bounds, names, strict=True):
+            _byte(value, name)
+        await self._fluke(cmds.SET_RLE, _RLE_DELAY, _byte(threshold, "threshold"), *bounds)
+
+    async def set_window(self, index: int, window: Window) -> None:
+        """Define camera window ``index`` (0-3); windows 0-2 are get_bright()'s."""
+        _byte(index, "index", 3)
+        for value, name in zip(window.args(), _WINDOW_FIELDS, strict=True):
+            _byte(value, name)
+        await self._fluke(cmds.SET_WINDOW, index, *window.args())
+        self._session().windows[index] = window
+
+    async def get_window(self, index: int) -> bytes:
+        """The raw pixel bytes of window ``index``, as defined by set_window() on this connection."""
+        _byte(index, "index", 3)
+        self._fluke_link()
+        window = self._session().windows.get(index)
+        if window is None:
+            raise ValueError(f"window {index} was not defined on this connection: call set_window() first")
+        return await self._fluke(cmds.GET_WINDOW.sized(window.size), index)
+
+    # -- actuators and settings ---------------------------------------------------------------------
+
+    async def set_ir_power(self, power: int) -> None:
+        """Obstacle IR emitter power 0-255 (the Fluke boots at 135)."""
+        await self._fluke(cmds.SET_DONGLE_IR, _byte(power, "power"))
+
+    async def set_led_front(self, on: bool) -> None:
+        await self._fluke(cmds.SET_DONGLE_LED_ON if on else cmds.SET_DONGLE_LED_OFF)
+
+    async def set_led_back(self, level: float) -> None:
+        """Back LED brightness 0.0 (off) .. 1.0, mapped as Myro does: ``int(level * (255 - 170) + 170)``."""
+        if isinstance(level, bool) or not isinstance(level, int | float):
+            raise ValueError(f"level must be a number in 0.0..1.0, got {level!r}")
+        level = min(float(level), 1.0)
+        value = 0 if level <= 0 else int(level * (255 - 170) + 170)
+        await self._fluke(cmds.SET_DIMMER_LED, value)
+
+    async def set_white_balance(self, on: bool) -> None:
+        await self._fluke(cmds.SET_WHITE_BALANCE if on else cmds.SET_NO_WHITE_BALANCE)
+
+    async def get_camera_param(self, address: int) -> int:
+        """Read camera (OV7649) register ``address``."""
+        return await self._fluke(cmds.GET_CAM_PARAM, _byte(address, "address"))
+
+    async def set_camera_param(self, address: int, value: int) -> None:
+        """Write camera (OV7649) register ``address``. (Myro sleeps 0.15 s after this for the picture to
+        settle; the wire needs no wait: the Fluke reads its next command when done.)"""
+        await self._fluke(cmds.SET_CAM_PARAM, _byte(address, "address"), _byte(value, "value"))
+
+    async def set_forwardness(self, direction: Forwardness) -> None:
+        """Which end is the front: "fluke" (the Fluke mirrors SET_MOTORS) or "scribbler". Persisted."""
+        flag = _pick(direction, {"fluke": 1, "scribbler": 0})
+        await self._fluke(cmds.SET_FORWARDNESS, flag)  # the link follows it for SET_MOTORS echoes
+
+    async def get_forwardness(self) -> Forwardness:
+        """Read the orientation from the Fluke's flash (page 0, offset 0; 0xDF = scribbler-forward)."""
+        link = self._fluke_link()
+        mark = await link.request(cmds.GET_SERIAL_MEM, 0, 0)
+        fluke_forward = mark != SCRIBBLER_FORWARD_MARK
+        link.fluke_forward = fluke_forward
+        return "fluke" if fluke_forward else "scribbler"
+
+    async def get_fluke_version(self) -> str:
+        """The Fluke's firmware version from GET_VERSION, e.g. ``"2.9.1"``."""
+        line = await self._fluke(cmds.GET_VERSION)
+        key, sep, version = line.partition(":")
+        return version.strip() if sep and key.strip().lower() in ("fluke", "dongle") else line
+
+    # -- flash memory and IR messages ---------------------------------------------------------------
+
+    async def get_serial_memory(self, page: int, offset: int) -> int:
+        return await self._fluke(cmds.GET_SERIAL_MEM, page, offset)
+
+    async def set_serial_memory(self, page: int, offset: int, value: int) -> None:
+        await self._fluke(cmds.SET_SERIAL_MEM, page, offset, value)
+
+    async def erase_serial_page(self, page: int) -> None:
+        await self._fluke(cmds.SET_SERIAL_ERASE, page)
+
+    async def get_ir_message(self) -> bytes:
+        """Bytes the Fluke received by IR since the last call."""
+        return await self._fluke(cmds.GET_IR_MESSAGE)
+
+    async def send_ir_message(self, data: bytes) -> None:
+        """Send up to 255 bytes by IR through the emitters chosen with set_ir_emitters()."""
+        await self._fluke(cmds.SEND_IR_MESSAGE, bytes(data))
+
+    async def set_ir_emitters(self, left: bool, center: bool, right: bool) -> None:
+        """Which emitters send IR messages (Myro's setCommunicate*)."""
+        mask = int(bool(left)) << 2 | int(bool(center)) << 1 | int(bool(right))
+        await self._fluke(cmds.SET_IR_EMITTERS, mask)
+
+    # -- camera -------------------------------------------------------------------------------------
+
+    async def take_picture(self, mode: PictureMode = "jpeg", *, reliable: bool = True) -> Picture:
+        """A 256x192 picture. "color": the raw frame, decoded in pure Python; "jpeg": a colour JPEG;
+        "gray" and "jpeg-gray": a gray JPEG (as Myro's "gray"). JPEG modes need Pillow to decode.
+        ``reliable=False`` is Myro's "-fast": one frame, without waiting for the colours to settle.
+        A picture holds this robot's wire until it has arrived (tens of KB); other robots are unaffected."""
+        self._fluke_link()
+        if mode == "color":
+            return picture_from_vyuy(await self._fluke(cmds.GET_IMAGE))
+        if mode == "jpeg":
+            header_cmd, scan_cmd = cmds.GET_JPEG_COLOR_HEADER, cmds.GET_JPEG_COLOR_SCAN
+        elif mode in ("gray", "jpeg-gray"):
+            header_cmd, scan_cmd = cmds.GET_JPEG_GRAY_HEADER, cmds.GET_JPEG_GRAY_SCAN
+        else:
+            raise ValueError(f"mode must be 'jpeg', 'color', 'gray' or 'jpeg-gray'; got {mode!r}")
+        jpeg = await self._jpeg(header_cmd, scan_cmd, reliable)
+        return picture_from_jpeg(jpeg, mode)
+
+    async def _jpeg(self, header_cmd: Command[bytes], scan_cmd: Command[Any], reliable: bool) -> bytes:
+        headers = self._session().jpeg_headers
+        header = headers.get(int(header_cmd.opcode))
+        if header is None:
+            header = await self._fluke(header_cmd)  # the same for every picture: fetched once
+            headers[int(header_cmd.opcode)] = header
+        scan = await self._fluke(scan_cmd, int(bool(reliable)))
+        assert isinstance(scan, JpegScan)
+        return header + scan.data
