@@ -10,8 +10,8 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import dataclasses
-from collections.abc import AsyncIterator, Callable
-from typing import Any
+from collections.abc import AsyncIterator, Awaitable, Callable
+from typing import Any, TypeVar
 
 import pytest
 
@@ -37,6 +37,7 @@ async def fluke_robot(**config: Any) -> AsyncIterator[tuple[Robot, Emulator, Flu
         yield robot, emu, state
 
 
+T = TypeVar("T")
 FLUKE_COMMANDS = [c for c in C.COMMANDS if c.target is Target.FLUKE]
 
 
@@ -423,10 +424,14 @@ async def test_a_picture_holds_its_robots_wire_while_another_robot_keeps_answeri
         assert emu_a.fluke is not None
         frame_request = C.GET_IMAGE.encode()
         order: list[str] = []
-        picture = asyncio.create_task(a.take_picture("color"))
-        behind = asyncio.create_task(a.get_battery())
-        picture.add_done_callback(lambda _: order.append("picture"))
-        behind.add_done_callback(lambda _: order.append("battery"))
+
+        async def noted(name: str, call: Awaitable[T]) -> T:
+            result = await call
+            order.append(name)  # in the task itself: the order of completion, whatever the callbacks
+            return result
+
+        picture = asyncio.create_task(noted("picture", a.take_picture("color")))
+        behind = asyncio.create_task(noted("battery", a.get_battery()))
         while frame_request not in emu_a.received:  # the frame request is on A's wire
             await b.get_all()
         during = 0
