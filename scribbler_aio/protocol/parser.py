@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from ..errors import ProtocolError
 from .codecs import BROADCAST_MAGIC, BROADCAST_SIZE
-from .shapes import ReplyShape
+from .shapes import Fixed, ReplyShape
 
 __all__ = [
     "Broadcast",
@@ -84,6 +84,9 @@ class ParserState(enum.Enum):
     TRAILER = "trailer"
 
 
+_IDLE, _ECHO, _BODY = ParserState.IDLE, ParserState.ECHO, ParserState.BODY
+
+
 def broadcast_name(raw: bytes) -> str:
     """The name in a broadcast: the 9 name bytes with NULs removed and spaces stripped (Myro search())."""
     return raw[4:13].replace(b"\x00", b"").decode("latin-1").strip()
@@ -142,7 +145,19 @@ class ReplyParser:
     def feed(self, data: bytes) -> list[Event]:
         events: list[Event] = []
         if data:
-            self._buf += data
+            buf = self._buf
+            buf += data
+            # fast paths, same outcome as _run: a fixed-size body still incomplete (nothing to check
+            # before it is whole), or an echo still an exact prefix of the first candidate
+            state = self._state
+            if state is _BODY:
+                shape = self._expect.shape  # type: ignore[union-attr]
+                if type(shape) is Fixed and len(buf) < shape.size:
+                    return events
+            elif state is _ECHO:
+                first = self._expect.echoes[0]  # type: ignore[union-attr]
+                if len(buf) < len(first) and first.startswith(buf):
+                    return events
             self._run(events)
         return events
 
@@ -151,15 +166,15 @@ class ReplyParser:
     def _run(self, events: list[Event]) -> None:
         while True:
             state = self._state
-            if state is ParserState.IDLE:
-                self._idle(events)
-                return
-            if state is ParserState.ECHO:
+            if state is _ECHO:
                 if not self._read_echo(events):
                     return
-            elif state is ParserState.BODY:
+            elif state is _BODY:
                 if not self._read_body(events):
                     return
+            elif state is _IDLE:
+                self._idle(events)
+                return
             elif not self._read_trailer(events):
                 return
 
@@ -209,7 +224,17 @@ class ReplyParser:
         exp = self._expect
         assert exp is not None
         buf = self._buf
-        size = len(exp.echoes[0])
+        first = exp.echoes[0]
+        size = len(first)
+        # fast path (every reply in sync): the buffer is the first candidate's prefix, or starts with it
+        if len(buf) < size:
+            if first.startswith(buf):
+                return False  # still a prefix (may also start a broadcast: GET_IR_ALL = 'I')
+        elif buf.startswith(first):
+            del buf[:size]
+            self._echo = first
+            self._state = ParserState.BODY
+            return True
         head = bytes(buf[:size])
         for echo in exp.echoes:
             if echo.startswith(head):
