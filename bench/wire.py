@@ -1,0 +1,95 @@
+"""(c) Wire efficiency and (e) latency added by the stack, against a 38400-baud-paced emulator.
+
+Theoretical time of one exchange, from the bytes on the wire at 10 bits per byte (8N1, protocol.md §1):
+
+* Scribbler 1: the echo is the BS2 programming port's hardware echo, each byte on the TX wire while it
+  arrives (protocol.md §1, §2.1), so it overlaps the request; the 11-byte body follows the 9th byte:
+  ``max(9, 9) + 11 = 20`` byte times = 5.208 ms, 192.0 commands/s.
+* Scribbler 2: software echo after the whole packet, then the body (protocol.md §2.1):
+  ``9 + 9 + 11 = 29`` byte times = 7.552 ms, 132.4 commands/s.
+
+Efficiency = achieved commands/s (awaited one after another) / theoretical commands/s. Added latency =
+each command's latency (call to return) minus its wire time. The bare rows run the same exchange with a
+bare ``asyncio.Protocol`` on the same transport: the rig's own floor (pty hops, process wake-ups).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import time
+
+from ._common import (
+    BAUD,
+    BYTE_TIME,
+    OPTIONS,
+    Config,
+    Figure,
+    Section,
+    command,
+    connected,
+    emulator_fleet,
+    has_option,
+    percentile,
+)
+from .cpu import bare_exchanges
+
+KEY = "wire"
+TITLE = "(c) wire efficiency and (e) added latency, 38400-baud-paced emulator"
+
+WIRE_BYTES = {"scribbler": 9 + 11, "scribbler2": 9 + 9 + 11}
+LABEL = {"scribbler": "S1", "scribbler2": "S2"}
+
+
+def wire_time(robot: str) -> float:
+    return WIRE_BYTES[robot] * BYTE_TIME
+
+
+async def _measure(config: Config, latency: Section) -> Section:
+    section = Section(KEY, TITLE)
+    count = config.count(300, 30)
+    variants = [("", OPTIONS)]
+    if has_option("reply_guard"):
+        variants.append((", reply_guard=0", dataclasses.replace(OPTIONS, reply_guard=0.0)))
+    for robot in ("scribbler", "scribbler2"):
+        ideal = 1 / wire_time(robot)
+        async with emulator_fleet(1, robot=robot, baud=BAUD) as procs:
+            port = procs[0].ports[0]
+            for suffix, options in variants:
+                async with connected([port], options) as (bot,):
+                    for name in ("get_all", "motors"):
+                        label = f"{LABEL[robot]} {name}{suffix}"
+                        eff = section.add(Figure(f"{label}: rate / wire limit", "ratio", target=">= 0.97"))
+                        p50 = latency.add(Figure(f"{LABEL[robot]} {name}{suffix}: added latency p50", "ms"))
+                        p99 = latency.add(
+                            Figure(f"{LABEL[robot]} {name}{suffix}: added latency p99", "ms", target="< 2")
+                        )
+                        call = command(bot, name)
+                        for _ in range(10):
+                            await call()
+                        for _ in range(config.repeats):
+                            added: list[float] = []
+                            start = time.perf_counter()
+                            for _ in range(count):
+                                t0 = time.perf_counter()
+                                await call()
+                                added.append((time.perf_counter() - t0 - wire_time(robot)) * 1e3)
+                            rate = count / (time.perf_counter() - start)
+                            eff.values.append(rate / ideal)
+                            p50.values.append(percentile(added, 50))
+                            p99.values.append(percentile(added, 99))
+            bare = section.add(Figure(f"{LABEL[robot]} bare asyncio.Protocol: rate / wire limit", "ratio"))
+            for _ in range(config.repeats):
+                _, wall = await bare_exchanges(port, count)
+                bare.values.append(count / wall / ideal)
+    section.notes.append(
+        "Wire limit: S1 = (9 + 11) x 10 bits / 38400 baud = 5.208 ms per command (192.0/s; the hardware "
+        "echo overlaps the request); S2 = (9 + 9 + 11) x 10 / 38400 = 7.552 ms (132.4/s)."
+    )
+    return section
+
+
+def run(config: Config) -> list[Section]:
+    latency = Section("latency", "(e) latency added by the stack (latency minus wire time), paced")
+    wire = asyncio.run(_measure(config, latency))
+    return [wire, latency]
