@@ -10,7 +10,17 @@ shapes, echo-mode trailer, broadcasts, tone delays, reboot, Fluke relay gating a
 from __future__ import annotations
 
 from .config import EmulatorConfig, RobotKind
+from .faults import Fault, FaultKind, FaultPlan
 from .server import Emulator, emulated_port
 from .state import RobotState
 
-__all__ = ["Emulator", "EmulatorConfig", "RobotKind", "RobotState", "emulated_port"]
+__all__ = [
+    "Emulator",
+    "EmulatorConfig",
+    "Fault",
+    "FaultKind",
+    "FaultPlan",
+    "RobotKind",
+    "RobotState",
+    "emulated_port",
+]

@@ -65,6 +65,10 @@ class PtyEndpoint:
             self._queue(data[written:])
             self._loop.add_writer(self._controller, self._on_writable)
 
+    def hang_up(self) -> None:
+        """The dongle goes away: the client's reads fail (EIO) and the port path disappears."""
+        self.close()
+
     def close(self) -> None:
         if self._closed:
             return
@@ -174,6 +178,12 @@ class TcpEndpoint:
             logger.warning("%s: client does not read, dropping %d bytes", self.url, len(data))
             return
         client.write(data)
+
+    def hang_up(self) -> None:
+        """Drop the current client; the server keeps listening, so a client can reconnect."""
+        if self._client is not None:
+            self._client.abort()
+            self._client = None
 
     async def close(self) -> None:
         if self._client is not None:

@@ -15,6 +15,7 @@ from typing import Any
 from ..protocol.codecs import BROADCAST_MAGIC, BROADCAST_SIZE
 from ..protocol.commands import PACKET_SIZE, Command, Opcode, Target, by_opcode
 from .config import EmulatorConfig
+from .faults import Fault, FaultKind, FaultPlan
 from .handlers import RobotHandler, robot_handlers
 from .state import RobotState
 from .trace import Hex
@@ -57,6 +58,11 @@ class RobotFirmware:
         self._broadcasting = False
         self._echo_backlog = bytearray()  # S2: the software echo, queued until the packet is complete
         self._power: asyncio.Timeout | None = None  # the serving loop's scope; power_cycle() ends it
+        self.faults: FaultPlan | None = None  # set by the Emulator
+        self.on_hang_up: Callable[[], None] | None = None
+        self._fault: Fault | None = None  # the fault of the exchange under way
+        self._fault_sent = 0
+        self._pos = 0  # position of the next received byte in its 9-byte packet
 
     def use_state(self, state: RobotState) -> None:
         self.state = state
@@ -69,10 +75,13 @@ class RobotFirmware:
 
     def receive(self, data: bytes) -> None:
         """Bytes arriving at the robot's serial input."""
+        first = (PACKET_SIZE - self._pos) % PACKET_SIZE  # where the next packet starts in ``data``
+        self._start_exchanges(first, len(data))
+        self._pos = (self._pos + len(data)) % PACKET_SIZE
         if not self._s2:
             # S1: the BS2 programming port echoes every byte in hardware, whatever the program is doing
             # (protocol.md §1, §2.1) -- even while rebooting or busy.
-            self._emit(data)
+            self._hardware_echo(data, first)
         if self._deaf or (self._busy and self.config.deaf_while_busy and not self._s2):
             logger.debug("%s: robot not listening, lost %s", self.label, Hex(data))
             return
@@ -131,6 +140,7 @@ class RobotFirmware:
 
     def _boot_done(self) -> None:
         self.state.power_on()
+        self._pos = 0
         self._rx.clear()
         self._echo_backlog.clear()
         self._broadcasting = self.state.send_data  # flags are re-read from EEPROM at every boot
@@ -183,6 +193,7 @@ class RobotFirmware:
                 if not await self._wait_rx(within):
                     if packet:
                         logger.debug("%s: partial packet discarded: %s", self.label, Hex(packet))
+                        self._pos = 0
                     if self._broadcasting:
                         self._broadcast()
                     return None
@@ -203,22 +214,67 @@ class RobotFirmware:
         found = by_opcode(packet[0])
         cmd = found if found is not None and found.target is Target.ROBOT else None
         resets = cmd is not None and cmd.resets_robot
+        fault = self._fault
         if self._s2:
             echo = bytes(self._echo_backlog)
             self._echo_backlog.clear()
             if resets:
                 # the S2 reboots while its echo is still going out (protocol.md §3.1 SOFT_RESET)
                 echo = echo[: len(echo) - PACKET_SIZE + self.config.s2_reset_echo]
-            self._emit(echo)
+            if fault is not None and echo:
+                if fault.kind is FaultKind.CORRUPT_ECHO:
+                    echo = bytes([echo[0] ^ 0xFF]) + echo[1:]
+                elif fault.kind is FaultKind.GARBAGE_BEFORE:
+                    echo = fault.garbage + echo
+            self._send(echo)
         if resets:
             logger.debug("%s: SOFT_RESET, rebooting", self.label)
             return False
         # unknown command: the echo only, no data (S2 behaviour; used for both models)
         body = await self._execute(cmd, packet) if cmd is not None else b""
-        self._emit(body)
-        if self.state.echo_mode:
-            self._emit(bytes([self._trailer(packet, body)]))
+        tail = bytes([self._trailer(packet, body)]) if self.state.echo_mode else b""
+        if fault is not None:
+            if fault.kind is FaultKind.DELAY_REPLY:
+                await asyncio.sleep(fault.delay)  # the reply comes late, after the client's deadline
+            elif fault.kind is FaultKind.GARBAGE_INSIDE:
+                middle = len(body) // 2
+                body = body[:middle] + fault.garbage + body[middle:]
+            elif fault.kind is FaultKind.GARBAGE_AFTER:
+                tail += fault.garbage
+            elif fault.kind is FaultKind.BROADCAST:
+                tail += BROADCAST_MAGIC + self.state.name[:9] + b"\x00"
+        self._send(body + tail)
         return True
+
+    # -- fault injection (emulator/faults.py): what goes out for the current exchange -----------------
+
+    def _start_exchanges(self, first: int, size: int) -> None:
+        # one draw per packet that starts in the received bytes (hosts write whole packets)
+        for _ in range(first, size, PACKET_SIZE):
+            self._fault = self.faults.draw() if self.faults is not None else None
+            self._fault_sent = 0
+            if self._fault is not None and self._fault.kind is FaultKind.HANG_UP and self.on_hang_up:
+                self.on_hang_up()
+
+    def _hardware_echo(self, data: bytes, first: int) -> None:
+        fault = self._fault
+        if fault is not None and first < len(data):
+            if fault.kind is FaultKind.CORRUPT_ECHO:
+                data = data[:first] + bytes([data[first] ^ 0xFF]) + data[first + 1 :]
+            elif fault.kind is FaultKind.GARBAGE_BEFORE:
+                data = data[:first] + fault.garbage + data[first:]
+        self._send(data)
+
+    def _send(self, data: bytes) -> None:
+        fault = self._fault
+        if fault is not None and data:
+            if fault.kind in (FaultKind.DROP_REPLY, FaultKind.HANG_UP):
+                return
+            if fault.kind is FaultKind.CUT_REPLY:
+                room = max(fault.cut_after - self._fault_sent, 0)
+                self._fault_sent += len(data)
+                data = data[:room]
+        self._emit(data)
 
     async def _execute(self, cmd: Command[Any], packet: bytes) -> bytes:
         handler = self.handlers.get(cmd.opcode)

@@ -15,6 +15,7 @@ from typing import Any
 
 from .config import EmulatorConfig
 from .endpoints import PtyEndpoint, TcpEndpoint
+from .faults import FaultPlan
 from .firmware import RobotFirmware
 from .fluke import Fluke
 from .line import SerialLine
@@ -49,6 +50,10 @@ class Emulator:
         self._fluke_outbound = SerialLine(self._write_to_host, self.config.fluke_byte_time)
         self._host_write: Callable[[bytes], None] | None = None
         self.firmware = RobotFirmware(self.config, state, self._from_robot, self._robot_packet)
+        self.faults = FaultPlan()  # what goes wrong on the wire: see emulator/faults.py
+        self.firmware.faults = self.faults
+        self.firmware.on_hang_up = self.hang_up
+        self._endpoint: PtyEndpoint | TcpEndpoint | None = None
         self.fluke: Fluke | None = None
         if self.config.fluke:
             self.fluke = Fluke(self.config, self.send_to_host, self.firmware.receive, self.received.append)
@@ -83,8 +88,17 @@ class Emulator:
     # -- the wire --------------------------------------------------------------------------------------
 
     def send_to_host(self, data: bytes, *, fluke_reply: bool = False) -> None:
-        """Every host-bound byte, robot's or Fluke's, passes here: the hook point for a fault plan."""
+        """Every host-bound byte, robot's or Fluke's, passes here (a silent fault swallows it)."""
+        if self.faults.silent:
+            return
         (self._fluke_outbound if fluke_reply else self._outbound).send(data)
+
+    def hang_up(self) -> None:
+        """Close the line as an unplugged dongle would: the client sees its port fail. A TCP emulator
+        keeps listening, so a client can reconnect; a pty is gone for good."""
+        if self._endpoint is not None:
+            logger.info("%s: hanging up", self.port)
+            self._endpoint.hang_up()
 
     def _from_host(self, data: bytes) -> None:
         self.bytes_in += len(data)
@@ -123,10 +137,12 @@ class Emulator:
     async def serve_pty(self) -> AsyncIterator[str]:
         """Serve on a new raw pty; yields the follower's path (e.g. ``/dev/pts/7``) for the client."""
         endpoint = PtyEndpoint(self._from_host)
+        self._endpoint = endpoint
         try:
             async with self._powered(endpoint.write, endpoint.port):
                 yield endpoint.port
         finally:
+            self._endpoint = None
             endpoint.close()
 
     @contextlib.asynccontextmanager
@@ -134,10 +150,12 @@ class Emulator:
         """Serve over TCP, one client at a time; yields ``socket://HOST:PORT`` (port 0 picks one)."""
         endpoint = TcpEndpoint(self._from_host)
         url = await endpoint.start(host, port)
+        self._endpoint = endpoint
         try:
             async with self._powered(endpoint.write, url):
                 yield url
         finally:
+            self._endpoint = None
             await endpoint.close()
 
     @contextlib.asynccontextmanager

@@ -1,0 +1,108 @@
+"""A fault plan for the emulator: what goes wrong on the wire, and when (for tests and the soak bench).
+
+Each exchange (one robot packet and its answer) may carry at most one :class:`Fault`. Faults are either
+scheduled (``plan.once(Fault(FaultKind.DROP_REPLY), after=2)``: the third exchange from now) or drawn at
+random with a rate and a seed (``plan.randomly(rate=0.01, seed=1)``). What was injected is logged in
+``plan.injected`` so a test or the soak benchmark knows which exchanges were faulted.
+"""
+
+from __future__ import annotations
+
+import enum
+import random
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+__all__ = ["Fault", "FaultKind", "FaultPlan"]
+
+
+class FaultKind(enum.Enum):
+    GARBAGE_BEFORE = "garbage-before"  # stray bytes before the echo
+    GARBAGE_INSIDE = "garbage-inside"  # stray bytes in the middle of the reply data
+    GARBAGE_AFTER = "garbage-after"  # stray bytes right after the reply
+    DROP_REPLY = "drop-reply"  # nothing comes back (not even a Scribbler 1's hardware echo)
+    CUT_REPLY = "cut-reply"  # only the first ``cut_after`` bytes of echo + reply come back
+    CORRUPT_ECHO = "corrupt-echo"  # one echo byte is flipped
+    DELAY_REPLY = "delay-reply"  # the reply data comes ``delay`` seconds late
+    BROADCAST = "broadcast"  # a spurious IPRE broadcast after the reply, as if the robot rebooted
+    HANG_UP = "hang-up"  # the port closes before this exchange is answered
+    SILENT = "silent"  # from this exchange on nothing comes back, the port stays open
+
+
+@dataclass(frozen=True, slots=True)
+class Fault:
+    kind: FaultKind
+    garbage: bytes = b"\x13\x37\xc5"
+    cut_after: int = 4
+    delay: float = 3.0
+
+
+# what the soak benchmark mixes: everything that leaves the link usable
+RECOVERABLE: tuple[FaultKind, ...] = (
+    FaultKind.GARBAGE_BEFORE,
+    FaultKind.GARBAGE_INSIDE,
+    FaultKind.GARBAGE_AFTER,
+    FaultKind.DROP_REPLY,
+    FaultKind.CUT_REPLY,
+    FaultKind.CORRUPT_ECHO,
+    FaultKind.DELAY_REPLY,
+    FaultKind.BROADCAST,
+)
+
+
+class FaultPlan:
+    """Decides the fault of each exchange; the emulator asks :meth:`draw` once per robot packet."""
+
+    def __init__(self) -> None:
+        self._scheduled: dict[int, Fault] = {}
+        self._exchange = 0
+        self._rate = 0.0
+        self._kinds: tuple[FaultKind, ...] = RECOVERABLE
+        self._rng = random.Random(0)
+        self._delay = 3.0
+        self.injected: list[tuple[int, Fault]] = []
+        self.silent = False
+
+    @property
+    def exchanges(self) -> int:
+        """How many exchanges the plan has seen."""
+        return self._exchange
+
+    def once(self, fault: Fault, *, after: int = 0) -> None:
+        """Apply ``fault`` to the exchange ``after`` exchanges from now (0 = the next one)."""
+        self._scheduled[self._exchange + after] = fault
+
+    def randomly(
+        self, rate: float, *, seed: int = 0, kinds: Sequence[FaultKind] = RECOVERABLE, delay: float = 3.0
+    ) -> None:
+        """Fault each exchange with probability ``rate``, the kind drawn uniformly from ``kinds``."""
+        if not 0.0 <= rate <= 1.0:
+            raise ValueError("rate must be in 0..1")
+        self._rate = rate
+        self._kinds = tuple(kinds)
+        self._rng = random.Random(seed)
+        self._delay = delay
+
+    def clear(self) -> None:
+        """No more faults (scheduled or random); a silent line talks again."""
+        self._scheduled.clear()
+        self._rate = 0.0
+        self.silent = False
+
+    def draw(self) -> Fault | None:
+        index = self._exchange
+        self._exchange += 1
+        fault = self._scheduled.pop(index, None)
+        if fault is None and self._rate and self._rng.random() < self._rate:
+            kind = self._rng.choice(self._kinds)
+            fault = Fault(
+                kind,
+                garbage=bytes(self._rng.randrange(256) for _ in range(self._rng.randint(1, 4))),
+                cut_after=self._rng.randint(1, 15),
+                delay=self._delay,
+            )
+        if fault is not None:
+            self.injected.append((index, fault))
+            if fault.kind is FaultKind.SILENT:
+                self.silent = True
+        return fault
