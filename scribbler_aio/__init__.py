@@ -18,6 +18,7 @@ from .errors import (
     FlukeRequiredError,
     PortOpenError,
     ProtocolError,
+    RobotResetError,
     ScribblerError,
 )
 from .options import RobotOptions
@@ -34,7 +35,7 @@ if TYPE_CHECKING:
         list_ports,
         watch,
     )
-    from .events import BroadcastHeard, ConnectionLost, Reinitialized, RobotEvent
+    from .events import BroadcastHeard, ConnectionLost, Reconnected, Reconnecting, Reinitialized, RobotEvent
     from .fleet import Fleet, RobotResult
     from .link import LinkStats
     from .robot import Robot, connect
@@ -45,6 +46,8 @@ __version__ = "0.1.0.dev0"
 _LAZY = {
     "BroadcastHeard": ".events",
     "ConnectionLost": ".events",
+    "Reconnected": ".events",
+    "Reconnecting": ".events",
     "Reinitialized": ".events",
     "RobotEvent": ".events",
     "DiscoveryResult": ".discovery",
@@ -85,7 +88,10 @@ __all__ = [
     "PortOpenError",
     "ProbedAnnouncement",
     "ProtocolError",
+    "Reconnected",
+    "Reconnecting",
     "Reinitialized",
+    "RobotResetError",
     "Robot",
     "RobotEvent",
     "RobotInfo",

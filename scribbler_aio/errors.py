@@ -13,6 +13,7 @@ __all__ = [
     "FlukeRequiredError",
     "PortOpenError",
     "ProtocolError",
+    "RobotResetError",
     "ScribblerError",
 ]
 
@@ -39,3 +40,7 @@ class FlukeRequiredError(ScribblerError):
 
 class PortOpenError(ScribblerError, ConnectionError):
     """The port could not be opened (missing, busy, permission denied, nothing listening)."""
+
+
+class RobotResetError(ScribblerError):
+    """The robot rebooted (it broadcast its name) while this command was under way; it was not replayed."""

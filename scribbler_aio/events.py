@@ -17,7 +17,15 @@ from anyio.streams.memory import MemoryObjectSendStream
 
 from .errors import ScribblerError
 
-__all__ = ["BroadcastHeard", "ConnectionLost", "EventHub", "Reinitialized", "RobotEvent"]
+__all__ = [
+    "BroadcastHeard",
+    "ConnectionLost",
+    "EventHub",
+    "Reconnected",
+    "Reconnecting",
+    "Reinitialized",
+    "RobotEvent",
+]
 
 _log = logging.getLogger(__name__)
 
@@ -40,13 +48,32 @@ class Reinitialized:
 
 @dataclass(frozen=True, slots=True)
 class ConnectionLost:
-    """The link is gone; every pending command failed with ``error``."""
+    """The link is gone; every pending command failed with ``error``. ``final`` is False when an
+    automatic reconnect follows (``RobotOptions(reconnect=True)``)."""
 
     port: str
     error: ScribblerError
+    final: bool = True
 
 
-RobotEvent = BroadcastHeard | Reinitialized | ConnectionLost
+@dataclass(frozen=True, slots=True)
+class Reconnecting:
+    """Reconnect attempt ``attempt`` starts after ``delay`` seconds (exponential backoff)."""
+
+    port: str
+    attempt: int
+    delay: float
+
+
+@dataclass(frozen=True, slots=True)
+class Reconnected:
+    """The same Robot object works again: port reopened and robot re-initialised."""
+
+    port: str
+    attempt: int
+
+
+RobotEvent = BroadcastHeard | Reinitialized | ConnectionLost | Reconnecting | Reconnected
 
 
 class EventHub:

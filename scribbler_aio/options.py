@@ -32,6 +32,19 @@ class RobotOptions:
     reset_settle: float = 1.0  # after SOFT_RESET: the robot's reboot time before re-initialising
     close_timeout: float = 2.0
     events_buffer: int = 64  # per-subscriber bound of robot.events()
+    # Before a reply is released, bytes right behind it mean it may be corrupt (garbage inside a reply
+    # pushes its tail out). 0: check what already arrived, one event-loop round, no measurable cost;
+    # > 0: the line must also stay quiet that long (or the next echo arrive intact), e.g. 0.001 on a
+    # paced 38400-baud link, at that much latency per command.
+    reply_guard: float = 0.0
+    retry_reads: int = 0  # opt-in: retry pure reads (GET_*) this many times after a timeout or mismatch
+    keepalive_interval: float | None = None  # opt-in: probe an idle link this often to detect silence
+    reconnect: bool = False  # opt-in: reopen and re-initialise after the link is lost
+    reconnect_initial: float = 0.5  # first backoff delay
+    reconnect_max: float = 10.0  # backoff cap
+    reconnect_factor: float = 2.0
+    reconnect_attempts: int | None = None  # None = keep trying until close()
+
 
     def __post_init__(self) -> None:
         for name in (
@@ -48,6 +61,16 @@ class RobotOptions:
                 raise ValueError(f"{name} must be > 0")
         if self.baudrate <= 0:
             raise ValueError("baudrate must be > 0")
+        if self.reply_guard < 0:
+            raise ValueError("reply_guard must be >= 0")
+        if self.retry_reads < 0:
+            raise ValueError("retry_reads must be >= 0")
+        if self.keepalive_interval is not None and self.keepalive_interval <= 0:
+            raise ValueError("keepalive_interval must be > 0 or None")
+        if self.reconnect_initial <= 0 or self.reconnect_max < self.reconnect_initial:
+            raise ValueError("need 0 < reconnect_initial <= reconnect_max")
+        if self.reconnect_factor < 1:
+            raise ValueError("reconnect_factor must be >= 1")
         if self.events_buffer < 1:
             raise ValueError("events_buffer must be >= 1")
         if self.backend not in (None, "fast", "classic"):

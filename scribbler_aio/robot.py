@@ -14,7 +14,15 @@ from types import TracebackType
 from typing import Any, Literal, TypeVar, overload
 
 from .errors import CommandTimeoutError, ConnectionLostError, ProtocolError, ScribblerError
-from .events import BroadcastHeard, ConnectionLost, EventHub, Reinitialized, RobotEvent
+from .events import (
+    BroadcastHeard,
+    ConnectionLost,
+    EventHub,
+    Reconnected,
+    Reconnecting,
+    Reinitialized,
+    RobotEvent,
+)
 from .fluke import FlukeMixin
 from .link import Link, LinkStats, Priority
 from .options import RobotOptions
@@ -107,7 +115,10 @@ class Robot(FlukeMixin):
         self._last_sensors: SensorReading | None = None
         self._closed = False
         self._reinit_task: asyncio.Task[None] | None = None
+        self._reconnect_task: asyncio.Task[None] | None = None
         self._claimed = False
+        self._ready = False  # the current link is set up (False while connecting, lost, reconnecting)
+        self._initializing = False
 
     # -- lifecycle ----------------------------------------------------------------------------------
 
@@ -115,9 +126,17 @@ class Robot(FlukeMixin):
         """Open the port and initialise the robot; bounded by ``options.connect_timeout``."""
         if self._link is not None:
             raise ScribblerError(f"{self.port}: already open")
-        opts = self.options
         claim(self.port)
         self._claimed = True
+        try:
+            await self._connect_link()
+        except BaseException:
+            self._release_port()
+            raise
+
+    async def _connect_link(self) -> None:
+        """Open a new link and set the robot up; on any failure the new link is closed again."""
+        opts = self.options
         try:
             async with asyncio.timeout(opts.connect_timeout):
                 _, link = await open_serial(
@@ -128,31 +147,30 @@ class Robot(FlukeMixin):
                     open_timeout=opts.open_timeout,
                 )
                 self._link = link
+                self._ready = False
                 await link.wait_connected()
                 await link.drain()
                 await self._initialize()
-        except TimeoutError as exc:
-            await self._abandon()
-            if isinstance(exc, ScribblerError):
-                raise ScribblerError(f"{self.port}: no Scribbler answered: {exc}") from exc
-            raise CommandTimeoutError(
-                f"{self.port}: no Scribbler answered within {opts.connect_timeout:g} s"
-            ) from None
+                self._ready = True
         except ScribblerError as exc:
-            await self._abandon()
+            await self._drop_link()
             if isinstance(exc, ConnectionLostError | ProtocolError | CommandTimeoutError):
                 detail = str(exc).removeprefix(f"{self.port}: ")
                 raise type(exc)(f"{self.port}: no working Scribbler here: {detail}") from exc
             raise
+        except TimeoutError:
+            await self._drop_link()
+            raise CommandTimeoutError(
+                f"{self.port}: no Scribbler answered within {opts.connect_timeout:g} s"
+            ) from None
         except BaseException:
-            await self._abandon()
+            await self._drop_link()
             raise
 
-    async def _abandon(self) -> None:
+    async def _drop_link(self) -> None:
         link, self._link = self._link, None
         if link is not None:
             await link.close()
-        self._release_port()
 
     def _release_port(self) -> None:
         if self._claimed:
@@ -160,21 +178,39 @@ class Robot(FlukeMixin):
             release(self.port)
 
     def _new_link(self) -> Link:
-        return Link(
+        link: Link | None = None
+
+        def lost(error: ConnectionLostError) -> None:
+            if link is not None and link is self._link:  # not a link already replaced by a reconnect
+                self._lost(error)
+
+        link = Link(
             self.port,
             self.options,
             on_broadcast=self._broadcast_heard,
             on_sensors=self._sensors_seen,
-            on_lost=self._lost,
+            on_lost=lost,
         )
+        return link
 
     async def _initialize(self) -> None:
+        self._initializing = True
+        try:
+            await self._set_up()
+        finally:
+            self._initializing = False
+
+    async def _set_up(self) -> None:
         """Myro's connect sequence, made robust (protocol.md §4.1, §9 quirks 5 and 6): pin echo mode off
         first (its own reply already has no trailer, so a robot left in echo mode is fine), then read
         info and name, then stop the motors."""
         link = self._require_link()
         link.echo_mode = False
-        await self._retry_once(cmds.SET_ECHO_MODE, 0)
+        link.quiet_expected = True  # a robot that was broadcasting may finish a broadcast first (§9.6)
+        try:
+            await link.request(cmds.SET_ECHO_MODE, 0, priority=Priority.URGENT)
+        finally:
+            link.quiet_expected = False
         info = RobotInfo.parse(await self._retry_once(cmds.GET_INFO))
         self._info = info
         link.via_fluke = info.fluke_version is not None
@@ -183,7 +219,7 @@ class Robot(FlukeMixin):
         await link.request(cmds.SET_MOTORS_OFF, priority=Priority.URGENT)
 
     async def _retry_once(self, command: Command[T], *args: ArgValue) -> T:
-        # only idempotent set-up commands, only during initialisation
+        # only pure reads, only during initialisation
         assert command.idempotent
         link = self._require_link()
         try:
@@ -195,15 +231,44 @@ class Robot(FlukeMixin):
     async def close(self) -> None:
         """Close the port. Idempotent; afterwards every method raises ScribblerError."""
         self._closed = True
-        task, self._reinit_task = self._reinit_task, None
-        if task is not None and not task.done():
-            task.cancel()
-            await asyncio.gather(task, return_exceptions=True)
+        for task in (self._reinit_task, self._reconnect_task):
+            if task is not None and not task.done():
+                task.cancel()
+                await asyncio.gather(task, return_exceptions=True)
+        self._reinit_task = self._reconnect_task = None
         link = self._link
         if link is not None:
             await link.close()
         self._release_port()
         self._events.close()
+
+    # -- reconnect ----------------------------------------------------------------------------------
+
+    @property
+    def is_reconnecting(self) -> bool:
+        return self._reconnect_task is not None and not self._reconnect_task.done()
+
+    async def _reconnect(self, error: ConnectionLostError) -> None:
+        """Reopen the port with exponential backoff and set the robot up again (opt-in). Commands sent
+        meanwhile fail at once with ConnectionLostError; nothing queued before the loss is replayed."""
+        opts = self.options
+        delay = opts.reconnect_initial
+        attempt = 0
+        while opts.reconnect_attempts is None or attempt < opts.reconnect_attempts:
+            attempt += 1
+            self._events.publish(Reconnecting(self.port, attempt, delay))
+            await asyncio.sleep(delay)
+            old = self._link
+            try:
+                await self._connect_link()
+            except ScribblerError as exc:
+                self._link = old  # keep the dead link: calls keep failing fast with ConnectionLostError
+                _log.info("[%s] reconnect attempt %d failed: %s", self.port, attempt, exc)
+                delay = min(delay * opts.reconnect_factor, opts.reconnect_max)
+                continue
+            self._events.publish(Reconnected(self.port, attempt))
+            return
+        self._events.publish(ConnectionLost(self.port, error, final=True))
 
     async def __aenter__(self) -> Robot:
         if self._link is None:
@@ -243,19 +308,23 @@ class Robot(FlukeMixin):
 
     @property
     def stats(self) -> LinkStats:
-        """Wire counters: exchanges, bytes, timeouts, resyncs."""
+        """Wire counters of the current link (exchanges, bytes, timeouts, resyncs)."""
         return self._require_link(check_open=False).stats
 
     @property
     def is_connected(self) -> bool:
-        return not self._closed and self._link is not None and self._link.is_connected
+        return not self._closed and self._ready and self._link is not None and self._link.is_connected
 
     def _require_link(self, *, check_open: bool = True) -> Link:
         if check_open and self._closed:
             raise ScribblerError(f"{self.port}: robot is closed")
-        if self._link is None:
-            raise ScribblerError(f"{self.port}: not connected")
-        return self._link
+        link = self._link
+        if link is None:
+            raise ConnectionLostError(f"{self.port}: not connected")
+        if check_open and not (self._ready or self._initializing):
+            # lost, or reconnecting: fail fast rather than queue on a link that is not set up
+            raise ConnectionLostError(f"{self.port}: not connected (reconnecting: {self.is_reconnecting})")
+        return link
 
     # -- events -------------------------------------------------------------------------------------
 
@@ -271,8 +340,15 @@ class Robot(FlukeMixin):
         self._last_sensors = reading
 
     def _lost(self, error: ConnectionLostError) -> None:
-        if not self._closed:
-            self._events.publish(ConnectionLost(self.port, error))
+        if self._closed or self.is_reconnecting:  # a failed attempt: the reconnect loop carries on
+            return
+        self._ready = False
+        reconnect = self.options.reconnect
+        self._events.publish(ConnectionLost(self.port, error, final=not reconnect))
+        if reconnect:
+            self._reconnect_task = asyncio.get_running_loop().create_task(
+                self._reconnect(error), name=f"scribbler-reconnect {self.port}"
+            )
 
     def _broadcast_heard(self, broadcast: Broadcast) -> None:
         # A broadcast while connected means the robot rebooted (protocol.md §4.3): set it up again.

@@ -14,6 +14,8 @@ __all__ = [
     "BINARY_SENSORS",
     "BLOB",
     "BYTES8",
+    "FLAG",
+    "FLAG_PAIR",
     "FLUKE_VERSION_LINE",
     "IMAGE_FRAME",
     "IR_MESSAGE",
@@ -59,9 +61,6 @@ class Param:
                 raise ValueError(f"{self.name} must be at most {top} bytes, got {value!r}")
             return len(value).to_bytes(self.size, "big") + bytes(value)
         if self.raw:
-            if not isinstance(value, bytes | bytearray) or len(value) != self.size:
-                raise ValueError(f"{self.name} must be {self.size} bytes, got {value!r}")
-
             if not isinstance(value, bytes | bytearray) or len(value) != self.size:
                 raise ValueError(f"{self.name} must be {self.size} bytes, got {value!r}")
             return bytes(value)
@@ -111,6 +110,9 @@ class _SensorBlock(ReplyCodec[SensorReading]):
 
     def decode(self, data: bytes) -> SensorReading:
         d = data
+        if d[0] > 1 or d[1] > 1 or d[8] > 1 or d[9] > 1 or d[10] > 1:
+            # IR, line and stall are 0/1 on both firmwares: anything else is a corrupted block
+            raise ProtocolError(f"sensor block with impossible IR/line/stall values: {bytes(d).hex(' ')}")
         return SensorReading(
             ir=(d[0], d[1]),
             light=((d[2] << 8) | d[3], (d[4] << 8) | d[5], (d[6] << 8) | d[7]),
@@ -132,6 +134,8 @@ class _BinarySensors(ReplyCodec[BinarySensors]):
 
     def decode(self, data: bytes) -> BinarySensors:
         b = data[0]
+        if b > 0x1F:
+            raise ProtocolError(f"binary sensor byte {b:#04x} has bits set above bit 4")
         return BinarySensors(
             ir=((b >> 4) & 1, (b >> 3) & 1), stall=(b >> 2) & 1, line=((b >> 1) & 1, b & 1)
         )
@@ -152,6 +156,32 @@ class _U8(ReplyCodec[int]):
 
     def encode(self, value: int) -> bytes:
         return bytes([value])
+
+
+class _Flag(ReplyCodec[int]):
+    """One 0/1 sensor byte (IR, line, stall); other values mean a corrupted reply."""
+
+    shape = Fixed(1)
+
+    def decode(self, data: bytes) -> int:
+        if data[0] > 1:
+            raise ProtocolError(f"a 0/1 sensor byte read {data[0]:#04x}")
+        return data[0]
+
+    def encode(self, value: int) -> bytes:
+        return bytes([value])
+
+
+class _FlagPair(ReplyCodec[tuple[int, int]]):
+    shape = Fixed(2)
+
+    def decode(self, data: bytes) -> tuple[int, int]:
+        if data[0] > 1 or data[1] > 1:
+            raise ProtocolError(f"a pair of 0/1 sensor bytes read {bytes(data).hex(' ')}")
+        return (data[0], data[1])
+
+    def encode(self, value: tuple[int, int]) -> bytes:
+        return bytes(value)
 
 
 class _U8Pair(ReplyCodec[tuple[int, int]]):
@@ -367,6 +397,8 @@ SENSOR_BLOCK: ReplyCodec[SensorReading] = _SensorBlock()
 BINARY_SENSORS: ReplyCodec[BinarySensors] = _BinarySensors()
 U8: ReplyCodec[int] = _U8()
 U8_PAIR: ReplyCodec[tuple[int, int]] = _U8Pair()
+FLAG: ReplyCodec[int] = _Flag()
+FLAG_PAIR: ReplyCodec[tuple[int, int]] = _FlagPair()
 STATE_PINS: ReplyCodec[tuple[int, int]] = _U8Pair()
 U16: ReplyCodec[int] = _U16()
 U16_TRIPLE: ReplyCodec[tuple[int, int, int]] = _U16Triple()

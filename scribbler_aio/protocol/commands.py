@@ -17,6 +17,8 @@ from .codecs import (
     BINARY_SENSORS,
     BLOB,
     BYTES8,
+    FLAG,
+    FLAG_PAIR,
     FLUKE_VERSION_LINE,
     IMAGE_FRAME,
     IMAGE_SIZE,
@@ -29,7 +31,6 @@ from .codecs import (
     SENSOR_BLOCK,
     STATE_PINS,
     U8,
-    U8_PAIR,
     U16,
     U16_TRIPLE,
     U24,
@@ -188,10 +189,11 @@ class Command(Generic[T]):
     """One row of the table.
 
     ``reply_delay`` is how long the device itself takes before its reply can start, as a function of the
-    arguments; the link adds it to its base deadline. ``idempotent`` commands may be retried by an opt-in
-    policy; the others never are. ``echoed`` is False where the echo cannot be checked as a prefix:
-    GET_INFO (the Scribbler 2 does not echo it; the reader strips a Scribbler 1's echo) and SOFT_RESET (the
-    robot reboots mid-echo).
+    arguments; the link adds it to its base deadline. ``idempotent`` marks pure reads (no side effect at
+    all): only those may be retried, and only by the opt-in ``retry_reads`` policy; commands that change
+    anything (motors, LEDs, memory, settings) never are. ``echoed`` is False where the echo cannot be
+    checked as a prefix: GET_INFO (the Scribbler 2 does not echo it; the reader strips a Scribbler 1's
+    echo) and SOFT_RESET (the robot reboots mid-echo).
     """
 
     name: str
@@ -299,7 +301,7 @@ def _robot_get(name: str, reply: ReplyCodec[T], summary: str) -> Command[T]:
     return Command(name, Opcode[name], reply, idempotent=True, summary=summary)
 
 
-def _robot_set(name: str, summary: str, *params: Param, idempotent: bool = True) -> Command[Any]:
+def _robot_set(name: str, summary: str, *params: Param, idempotent: bool = False) -> Command[Any]:
     return Command(name, Opcode[name], SENSOR_BLOCK, params, idempotent=idempotent, summary=summary)
 
 
@@ -320,16 +322,16 @@ GET_LIGHT_LEFT: Command[int] = _robot_get("GET_LIGHT_LEFT", U16, "left light sen
 GET_LIGHT_CENTER: Command[int] = _robot_get("GET_LIGHT_CENTER", U16, "center light sensor")
 GET_LIGHT_RIGHT: Command[int] = _robot_get("GET_LIGHT_RIGHT", U16, "right light sensor")
 GET_LIGHT_ALL: Command[tuple[int, int, int]] = _robot_get("GET_LIGHT_ALL", U16_TRIPLE, "all light sensors")
-GET_IR_LEFT: Command[int] = _robot_get("GET_IR_LEFT", U8, "left IR (1 = no obstacle)")
-GET_IR_RIGHT: Command[int] = _robot_get("GET_IR_RIGHT", U8, "right IR (1 = no obstacle)")
-GET_IR_ALL: Command[tuple[int, int]] = _robot_get("GET_IR_ALL", U8_PAIR, "both IR sensors")
-GET_LINE_LEFT: Command[int] = _robot_get("GET_LINE_LEFT", U8, "left line sensor (1 = dark)")
-GET_LINE_RIGHT: Command[int] = _robot_get("GET_LINE_RIGHT", U8, "right line sensor")
-GET_LINE_ALL: Command[tuple[int, int]] = _robot_get("GET_LINE_ALL", U8_PAIR, "both line sensors")
+GET_IR_LEFT: Command[int] = _robot_get("GET_IR_LEFT", FLAG, "left IR (1 = no obstacle)")
+GET_IR_RIGHT: Command[int] = _robot_get("GET_IR_RIGHT", FLAG, "right IR (1 = no obstacle)")
+GET_IR_ALL: Command[tuple[int, int]] = _robot_get("GET_IR_ALL", FLAG_PAIR, "both IR sensors")
+GET_LINE_LEFT: Command[int] = _robot_get("GET_LINE_LEFT", FLAG, "left line sensor (1 = dark)")
+GET_LINE_RIGHT: Command[int] = _robot_get("GET_LINE_RIGHT", FLAG, "right line sensor")
+GET_LINE_ALL: Command[tuple[int, int]] = _robot_get("GET_LINE_ALL", FLAG_PAIR, "both line sensors")
 GET_STATE: Command[tuple[int, int]] = _robot_get("GET_STATE", STATE_PINS, "input and output pin states")
 GET_NAME1: Command[bytes] = _robot_get("GET_NAME1", BYTES8, "name bytes 0..7")
 GET_NAME2: Command[bytes] = _robot_get("GET_NAME2", BYTES8, "name bytes 8..15")
-GET_STALL: Command[int] = _robot_get("GET_STALL", U8, "stall flag (1 = stalled)")
+GET_STALL: Command[int] = _robot_get("GET_STALL", FLAG, "stall flag (1 = stalled)")
 GET_INFO: Command[str] = Command(
     "GET_INFO",
     Opcode.GET_INFO,
@@ -353,7 +355,6 @@ SET_ECHO_MODE: Command[Any] = Command(
     Opcode.SET_ECHO_MODE,
     SENSOR_BLOCK,
     (Param("on", maximum=_BIT),),
-    idempotent=True,
     sets_echo_mode=True,
     summary="trailer byte after every reply on/off (persisted)",
 )
@@ -372,7 +373,7 @@ SET_LED_ALL: Command[Any] = _robot_set(
     Param("center", maximum=_BIT),
     Param("right", maximum=_BIT),
 )
-SET_MOTORS_OFF: Command[Any] = _robot_set("SET_MOTORS_OFF", "stop both motors", idempotent=False)
+SET_MOTORS_OFF: Command[Any] = _robot_set("SET_MOTORS_OFF", "stop both motors")
 SET_MOTORS: Command[Any] = Command(
     "SET_MOTORS",
     Opcode.SET_MOTORS,
