@@ -19,11 +19,13 @@ async def no_leaked_tasks() -> AsyncIterator[None]:
     yield
     current = asyncio.current_task()
     leftover: set[asyncio.Task[object]] = set()
-    for _ in range(20):  # let tasks that are already finishing run to their end
+    loop = asyncio.get_running_loop()
+    give_up = loop.time() + 2.0
+    while True:  # let tasks that are already finishing (a port closing in a thread) run to their end
         leftover = {t for t in asyncio.all_tasks() - before if t is not current and not t.done()}
-        if not leftover:
+        if not leftover or loop.time() > give_up:
             break
-        await asyncio.sleep(0)
+        await asyncio.sleep(0.01)
     for task in leftover:
         task.cancel()
     assert not leftover, f"test leaked tasks: {leftover}"
@@ -31,7 +33,7 @@ async def no_leaked_tasks() -> AsyncIterator[None]:
 
 # small timings keep fault tests fast; real robots use the defaults
 FAST = RobotOptions(
-    reply_timeout=0.5, quiet_period=0.03, drain_max=0.3, resync_max=1.0, reset_settle=0.05,
+    reply_timeout=0.5, quiet_period=0.03, drain_max=0.3, resync_max=1.0, reset_settle=0.6,
     connect_timeout=5.0, close_timeout=1.0,
 )
 

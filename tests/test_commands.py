@@ -469,12 +469,17 @@ def test_echo_flags() -> None:
     assert [c.name for c in COMMANDS if c.resets_robot] == ["SOFT_RESET"]
 
 
-def test_idempotence() -> None:
+def test_only_pure_reads_may_be_retried() -> None:
+    # ``idempotent`` marks pure reads: the opt-in retry policy may repeat them; nothing with a side
+    # effect is ever retried (GUIDE.md, link rule 6), not even an "idempotent" setting
     for command in COMMANDS:
-        if command.name.startswith("GET_"):
+        if command.name.startswith("GET_") and command.name != "GET_ROBOT_ID":  # resets the robot
             assert command.idempotent, command.name
-    # commands with a side effect that a retry would repeat are never retried (GUIDE, link rule 6)
-    for name in ("SOFT_RESET", "SET_SPEAKER", "SET_SPEAKER_2", "SET_MOTORS"):
+        else:
+            assert not command.idempotent, command.name
+    side_effects = ["SOFT_RESET", "SET_SPEAKER", "SET_SPEAKER_2", "SET_MOTORS", "SET_ECHO_MODE"]
+    side_effects.append("SET_LED_ALL_ON")
+    for name in side_effects:
         assert not by_name(name).idempotent, name
 
 
@@ -569,7 +574,7 @@ u8 = st.integers(0, 255)
 u16 = st.integers(0, 65535)
 bit = st.integers(0, 1)
 readings = st.builds(
-    SensorReading, ir=st.tuples(u8, u8), light=st.tuples(u16, u16, u16), line=st.tuples(u8, u8), stall=u8
+    SensorReading, ir=st.tuples(bit, bit), light=st.tuples(u16, u16, u16), line=st.tuples(bit, bit), stall=bit
 )
 binary = st.builds(BinarySensors, ir=st.tuples(bit, bit), line=st.tuples(bit, bit), stall=bit)
 
@@ -578,6 +583,8 @@ VALUE_CODECS: list[tuple[str, codecs.ReplyCodec[Any], st.SearchStrategy[Any]]] =
     ("BINARY_SENSORS", codecs.BINARY_SENSORS, binary),
     ("U8", codecs.U8, u8),
     ("U8_PAIR", codecs.U8_PAIR, st.tuples(u8, u8)),
+    ("FLAG", codecs.FLAG, bit),
+    ("FLAG_PAIR", codecs.FLAG_PAIR, st.tuples(bit, bit)),
     ("STATE_PINS", codecs.STATE_PINS, st.tuples(u8, u8)),
     ("U16", codecs.U16, u16),
     ("U16_TRIPLE", codecs.U16_TRIPLE, st.tuples(u16, u16, u16)),
@@ -606,11 +613,20 @@ def test_codec_value_round_trip(
 def test_codec_bytes_round_trip(codec: codecs.ReplyCodec[Any], data: st.DataObject) -> None:
     assert isinstance(codec.shape, Fixed)
     wire = data.draw(st.binary(min_size=codec.shape.size, max_size=codec.shape.size))
-    again = codec.encode(codec.decode(wire))
-    if codec is codecs.BINARY_SENSORS:
-        assert again == bytes([wire[0] & 0x1F])  # bits 7..5 are always 0 on the wire
-    else:
-        assert again == wire
+    try:
+        value = codec.decode(wire)
+    except ProtocolError:
+        # only impossible values are refused: 0/1 sensors above 1, binary-sensor bits above bit 4
+        flags = {
+            id(codecs.SENSOR_BLOCK): [0, 1, 8, 9, 10], id(codecs.FLAG): [0], id(codecs.FLAG_PAIR): [0, 1],
+        }.get(id(codec))
+        if flags is not None:
+            assert any(wire[i] > 1 for i in flags)
+        else:
+            assert codec is codecs.BINARY_SENSORS
+            assert wire[0] > 0x1F
+        return
+    assert codec.encode(value) == wire
 
 
 def test_every_table_codec_is_covered() -> None:

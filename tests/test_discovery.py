@@ -350,17 +350,6 @@ def watch_tasks() -> list[asyncio.Task[object]]:
     return [t for t in asyncio.all_tasks() if t.get_name().startswith("scribbler-watch") and not t.done()]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "link.py (owned by the reliability work; remove this marker when fixed): a broadcast that arrives "
-        "while a reply is in flight is read as reply bytes (SET_SPEAKER's 11-byte body becomes "
-        "'IPREMidway '): at 6d22ffb the beep even succeeds with that garbage; with the sensor-block check "
-        "it fails with ProtocolError, but the resync that follows runs with quiet_expected=True, so the "
-        "later broadcasts never reach Robot: no BroadcastHeard, no re-initialisation, and the application "
-        "never learns that the robot was reset"
-    ),
-)
 async def test_a_command_in_flight_when_the_robot_resets_fails_and_is_not_replayed() -> None:
     config = EmulatorConfig(robot="scribbler2", broadcast=True, broadcast_interval=0.05, name="Midway")
     async with swarm([config]) as (emulated,), scribbler_aio.connect(emulated.port, options=FAST) as robot:

@@ -71,6 +71,8 @@ SAMPLE_BODY: dict[int, bytes] = {
     id(codecs.BINARY_SENSORS): b"\x16",
     id(codecs.U8): b"\x01",
     id(codecs.U8_PAIR): b"\x01\x00",
+    id(codecs.FLAG): b"\x01",
+    id(codecs.FLAG_PAIR): b"\x01\x00",
     id(codecs.STATE_PINS): b"\xb0\x07",
     id(codecs.U16): b"\x07\x3e",
     id(codecs.U16_TRIPLE): bytes.fromhex("07 3e 12 92 3b a9"),
@@ -179,8 +181,8 @@ def reply_cases() -> list[Case]:
     through a Fluke, with and without the echo-mode trailer."""
     cases: list[Case] = []
     for command in COMMANDS:
-        if command.name == "SOFT_RESET":
-            continue
+        if command.name == "SOFT_RESET" or command.target is not Target.ROBOT:
+            continue  # the Fluke's own replies are covered by tests/test_fluke.py
         body = SAMPLE_BODY[id(command.reply)]
         for echo_mode in (False, True):
             trailer = bytes([command.opcode]) if echo_mode else b""
