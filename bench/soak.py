@@ -185,7 +185,8 @@ def report(result: dict[str, Any], commands: int, rate: float, seed: int, argv: 
         + ", ".join(k.value for k in KINDS)
         + ".  ",
         f"Options: reply_timeout {OPTIONS.reply_timeout} s, quiet_period {OPTIONS.quiet_period} s, "
-        f"resync_max {OPTIONS.resync_max} s, reply_guard {OPTIONS.reply_guard * 1000:.2f} ms, reconnect on; "
+        f"resync_max {OPTIONS.resync_max} s, reply_guard {OPTIONS.reply_guard * 1000:.2f} ms "
+        "(0 = one event-loop round), reconnect on; "
         f"a delayed reply comes {DELAY} s late. Hang bound per command: {result['bound']:.2f} s.",
         "",
         "| figure | value |",

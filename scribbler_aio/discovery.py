@@ -17,7 +17,6 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-import sys
 import time
 from collections.abc import AsyncGenerator, Awaitable, Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -32,7 +31,7 @@ from .protocol.models import Announcement, RobotInfo
 from .protocol.parser import Broadcast, Garbage, ReplyParser
 from .registry import is_claimed
 from .robot import connect
-from .transport import list_port_infos, open_serial
+from .transport import is_candidate_port, list_port_infos, open_serial
 
 __all__ = [
     "DiscoveryResult",
@@ -51,9 +50,6 @@ T = TypeVar("T")
 # Discovery's own timings: a silent port should not hold a probe up for connect()'s default 10 s.
 DEFAULT_OPTIONS = RobotOptions(connect_timeout=5.0, reply_timeout=0.5, drain_max=0.5)
 # macOS lists these cu.* devices on every machine; they are never a robot
-_MACOS_NOT_ROBOTS = frozenset({"/dev/cu.Bluetooth-Incoming-Port", "/dev/cu.debug-console"})
-
-
 class RobotNotFoundError(ScribblerError, TimeoutError):
     """:func:`find_robot` heard no broadcast of that name in time."""
 
@@ -103,19 +99,6 @@ class DiscoveryResult(list[Announcement]):
 
 
 # -- candidate ports ---------------------------------------------------------------------------------
-
-
-def is_candidate_port(device: str, platform: str | None = None) -> bool:
-    """Whether a robot may be on ``device`` under ``platform``'s naming (``sys.platform`` by default):
-    ``rfcomm*``, ``ttyUSB*``, ``ttyACM*`` on Linux; ``/dev/cu.*`` on macOS (never ``tty.*``: opening it
-    waits for a carrier); ``COMn`` on Windows."""
-    platform = sys.platform if platform is None else platform
-    if platform == "darwin":
-        return device.startswith("/dev/cu.") and device not in _MACOS_NOT_ROBOTS
-    if platform.startswith(("win", "cygwin")):
-        name = device.upper()
-        return name.startswith("COM") and name[3:].isdigit()
-    return device.rsplit("/", 1)[-1].startswith(("rfcomm", "ttyUSB", "ttyACM"))
 
 
 async def list_ports(*, platform: str | None = None) -> list[str]:

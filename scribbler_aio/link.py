@@ -434,14 +434,11 @@ class Link(asyncio.Protocol):
         if guard:
             held.timer = loop.call_later(guard, self._release_held)
         else:
-            # one more round of the event loop: bytes already waiting behind the reply (in the kernel's
-            # buffer) are read before the reply is released, at no measurable cost
-            held.timer = loop.call_soon(self._guard_hop, held)
+            # One more round of the event loop. The worker runs here one round after the reply's bytes
+            # were parsed, so bytes that were already waiting behind the reply (in the kernel's buffer)
+            # are read in this round, before the release in the next: stray bytes fail the reply.
+            held.timer = loop.call_soon(self._release_held)
         self._held = held
-
-    def _guard_hop(self, held: _Held) -> None:
-        if self._held is held:
-            held.timer = asyncio.get_running_loop().call_soon(self._release_held)
 
     def _release(self, request: _Request[Any], value: Any) -> None:
         if request.command.updates_sensors and self._on_sensors is not None:

@@ -23,7 +23,14 @@ import serial.tools.list_ports
 from .errors import PortOpenError, ScribblerError
 from .options import Backend
 
-__all__ = ["PortInfo", "PortOpenError", "available_backends", "list_port_infos", "open_serial"]
+__all__ = [
+    "PortInfo",
+    "PortOpenError",
+    "available_backends",
+    "is_candidate_port",
+    "list_port_infos",
+    "open_serial",
+]
 
 P = TypeVar("P", bound=asyncio.Protocol)
 
@@ -93,13 +100,20 @@ class PortInfo:
     hwid: str
 
 
-def _candidate(device: str) -> bool:
-    if sys.platform == "darwin":
-        return device.startswith("/dev/cu.")  # never tty.*: opening it waits for carrier
-    if sys.platform.startswith("win"):
-        return device.upper().startswith("COM")
-    name = device.rsplit("/", 1)[-1]
-    return name.startswith(("rfcomm", "ttyUSB", "ttyACM"))
+_MACOS_NOT_ROBOTS = frozenset({"/dev/cu.Bluetooth-Incoming-Port", "/dev/cu.debug-console"})
+
+
+def is_candidate_port(device: str, platform: str | None = None) -> bool:
+    """Whether a robot may be on ``device`` under ``platform``'s naming (``sys.platform`` by default):
+    ``rfcomm*``, ``ttyUSB*``, ``ttyACM*`` on Linux; ``/dev/cu.*`` on macOS (never ``tty.*``: opening it
+    waits for a carrier); ``COMn`` on Windows."""
+    platform = sys.platform if platform is None else platform
+    if platform == "darwin":
+        return device.startswith("/dev/cu.") and device not in _MACOS_NOT_ROBOTS
+    if platform.startswith(("win", "cygwin")):
+        name = device.upper()
+        return name.startswith("COM") and name[3:].isdigit()
+    return device.rsplit("/", 1)[-1].startswith(("rfcomm", "ttyUSB", "ttyACM"))
 
 
 def _list_sync(all_ports: bool) -> list[PortInfo]:
@@ -115,7 +129,7 @@ def _list_sync(all_ports: bool) -> list[PortInfo]:
             PortInfo(d, "Bluetooth RFCOMM", "") for d in sorted(glob.glob("/dev/rfcomm*")) if d not in known
         ]
     if not all_ports:
-        ports = [p for p in ports if _candidate(p.device)]
+        ports = [p for p in ports if is_candidate_port(p.device)]
     return sorted(ports, key=lambda p: p.device)
 
 
