@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from . import cpu, fleet, memory, parser, wire
-from ._common import Config, Section
+from ._common import Config, Section, cpu_model
 
 HERE = Path(__file__).resolve().parent
 HISTORY = HERE / "history.md"
@@ -26,17 +26,6 @@ BENCHMARKS: dict[str, Callable[[Config], Section | list[Section]]] = {
     "fleet": fleet.run,
     "memory": memory.run,
 }
-
-
-def cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def git_revision() -> str:

@@ -81,7 +81,8 @@ async def _measure(config: Config) -> Section:
         port = procs[0].ports[0]
         variants = [("", OPTIONS)]
         if has_option("reply_guard"):
-            variants.append((", reply_guard=0", dataclasses.replace(OPTIONS, reply_guard=0.0)))
+            # the stricter guard for paced links (the line must also stay quiet 1 ms): what it costs
+            variants.append((", reply_guard=1ms", dataclasses.replace(OPTIONS, reply_guard=0.001)))
         for suffix, options in variants:
             await _per_command(section, port, options, suffix, count, config.repeats)
         floor = section.add(Figure("bare asyncio.Protocol, same transport (floor)", "us"))

@@ -8,13 +8,12 @@ the same run (target: every robot >= 0.9 of its single-robot paced rate).
 from __future__ import annotations
 
 import asyncio
-import dataclasses
 import statistics
 import time
 
 from scribbler_aio import Robot, RobotOptions
 
-from ._common import BAUD, OPTIONS, Config, Figure, Section, connected, emulator_fleet, has_option, progress
+from ._common import BAUD, OPTIONS, Config, Figure, Section, connected, emulator_fleet, progress
 
 KEY = "fleet"
 TITLE = "(d) fleet scaling on one loop (GET_ALL back to back)"
@@ -44,9 +43,6 @@ async def _measure(config: Config) -> Section:
     section = Section(KEY, TITLE)
     sizes = (1, 4) if config.quick else (1, 10, 50, 100)
     runs: list[tuple[bool, str, RobotOptions]] = [(True, "", OPTIONS), (False, "", OPTIONS)]
-    if has_option("reply_guard"):
-        guard0 = dataclasses.replace(OPTIONS, reply_guard=0.0)
-        runs.insert(1, (True, ", reply_guard=0", guard0))
     for paced, suffix, options in runs:
         mode = ("paced" if paced else "unpaced") + suffix
         seconds = (0.5 if config.quick else 2.0) if paced else (0.3 if config.quick else 1.0)

@@ -30,6 +30,8 @@ from scribbler_aio import ConnectionLostError, Robot, RobotOptions, ScribblerErr
 from scribbler_aio.emulator import Emulator, EmulatorConfig, FaultKind
 from scribbler_aio.emulator.faults import RECOVERABLE
 
+from ._common import cpu_model
+
 HERE = Path(__file__).resolve().parent
 
 # Small deadlines: the emulator is local and unpaced, so a reply that is not there in 50 ms never comes.
@@ -154,17 +156,6 @@ async def wait_reconnected(robot: Robot, bound: float) -> None:
     give_up = loop.time() + bound
     while not robot.is_connected and loop.time() < give_up:  # noqa: ASYNC110 - polled, bounded
         await asyncio.sleep(0.005)
-
-
-def cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def report(result: dict[str, Any], commands: int, rate: float, seed: int, argv: list[str]) -> str:

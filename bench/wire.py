@@ -50,7 +50,8 @@ async def _measure(config: Config, latency: Section) -> Section:
     count = config.count(300, 30)
     variants = [("", OPTIONS)]
     if has_option("reply_guard"):
-        variants.append((", reply_guard=0", dataclasses.replace(OPTIONS, reply_guard=0.0)))
+        # the stricter guard for paced links (the line must also stay quiet 1 ms): what it costs
+        variants.append((", reply_guard=1ms", dataclasses.replace(OPTIONS, reply_guard=0.001)))
     for robot in ("scribbler", "scribbler2"):
         ideal = 1 / wire_time(robot)
         async with emulator_fleet(1, robot=robot, baud=BAUD) as procs:

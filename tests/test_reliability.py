@@ -324,3 +324,48 @@ async def test_cancelling_a_caller_raises_cancelled_error_never_a_library_error(
         else:  # pragma: no cover
             pytest.fail("the cancelled call returned")
         assert await bot.get_all() == SENSORS
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize(("stage", "offset"), [("echo-in-data-pending", 9)])
+@pytest.mark.parametrize("how", HOW)
+async def test_cancellation_mid_reply_over_a_slow_paced_line(
+    robot: str, stage: str, offset: int, how: str
+) -> None:
+    """A 1200-baud emulator (8 ms a byte) makes the middle of a reply observable from outside: the echo is
+    in, the sensor block is still on the wire when the caller leaves; the link still reads it to its end
+    and the stream stays in sync. (The emulator hands bytes over in UART-FIFO bursts, so byte-exact
+    mid-echo and mid-data cancellation is tested in test_link.py with the in-memory transport.)"""
+    options = dataclasses.replace(FAST, baudrate=1200)
+    async with rig(robot, options=options, baud=1200) as (bot, emu):
+        out_before = emu.bytes_out
+        scopes: list[Any] = []
+
+        async def victim() -> Any:
+            if how == "asyncio-timeout":
+                async with asyncio.timeout(None) as scope:
+                    scopes.append(scope)
+                    return await bot.get_all()
+            if how == "anyio-fail-after":
+                with anyio.fail_after(None) as cancel_scope:
+                    scopes.append(cancel_scope)
+                    return await bot.get_all()
+            return await bot.get_all()
+
+        task = asyncio.create_task(victim())
+        await wait_for(lambda: emu.bytes_out >= out_before + offset)  # that far into echo + sensor block
+        if how == "task-cancel":
+            task.cancel()
+            with pytest.raises(asyncio.CancelledError):
+                await task
+        else:
+            if how == "asyncio-timeout":
+                scopes[0].reschedule(asyncio.get_running_loop().time())  # the caller's deadline: now
+            else:
+                scopes[0].deadline = anyio.current_time()
+            with pytest.raises(TimeoutError):
+                await task
+        emu.state.sensors = dataclasses.replace(SENSORS, light=(4, 5, 6))
+        assert await bot.get_light() == (4, 5, 6)
+        assert bot.stats.protocol_errors == 0
+        assert bot.stats.timeouts == 0

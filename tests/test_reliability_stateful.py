@@ -23,6 +23,7 @@ from scribbler_aio import (
     SensorReading,
 )
 from scribbler_aio.emulator import Emulator, EmulatorConfig, Fault, FaultKind
+from scribbler_aio.emulator.faults import RECOVERABLE
 
 from .conftest import FAST
 
@@ -31,15 +32,8 @@ from .conftest import FAST
 OPTIONS = dataclasses.replace(
     FAST, reply_timeout=0.15, quiet_period=0.02, resync_max=0.5, reconnect=True, reconnect_initial=0.02
 )
-FAULTS = [
-    FaultKind.GARBAGE_BEFORE,
-    FaultKind.GARBAGE_INSIDE,
-    FaultKind.GARBAGE_AFTER,
-    FaultKind.DROP_REPLY,
-    FaultKind.CUT_REPLY,
-    FaultKind.CORRUPT_ECHO,
-    FaultKind.DELAY_REPLY,
-]
+# every recoverable fault but the broadcast, whose re-initialisation makes the expected replies racy
+FAULTS = [k for k in RECOVERABLE if k is not FaultKind.BROADCAST]
 TYPED = (CommandTimeoutError, ProtocolError, RobotResetError, ConnectionLostError)
 CALLS = ["get_all", "light_left", "light_right", "ir", "name", "data", "stall"]
 
