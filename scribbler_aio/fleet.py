@@ -14,13 +14,14 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import logging
-from collections.abc import Awaitable, Callable, Generator, Iterable, Iterator, Mapping
+from collections.abc import Awaitable, Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from types import TracebackType
 from typing import Any, Generic, TypeVar
 
 from .errors import PortOpenError, ScribblerError
 from .events import RobotEvent
+from .opening import Opening
 from .options import RobotOptions
 from .robot import Robot
 
@@ -60,7 +61,7 @@ class Fleet:
     @classmethod
     def connect(
         cls, ports: Iterable[str], *, options: RobotOptions | None = None, **overrides: Any
-    ) -> _FleetConnecting:
+    ) -> Opening[Fleet]:
         """Connect to every port at once: ``fleet = await Fleet.connect(ports)`` or ``async with``.
 
         A port that fails is recorded in ``fleet.failures`` and the others connect anyway. Keyword
@@ -74,7 +75,8 @@ class Fleet:
                 opts = dataclasses.replace(opts, **overrides)
             except TypeError as exc:
                 raise TypeError(f"Fleet.connect(): {exc}") from None
-        return _FleetConnecting(cls, list(dict.fromkeys(ports)), opts)
+        unique = list(dict.fromkeys(ports))
+        return Opening(lambda: _open_all(cls, unique, opts), Fleet.close)
 
     # -- the robots ---------------------------------------------------------------------------------
 
@@ -187,29 +189,3 @@ async def _open_all(cls: type[Fleet], ports: list[str], options: RobotOptions) -
         (robot for robot in robots if robot.port not in failures),
         {port: failures[port] for port in ports if port in failures},
     )
-
-
-class _FleetConnecting:
-    """``Fleet.connect()``'s result: await it for a Fleet, or use it as ``async with``."""
-
-    def __init__(self, cls: type[Fleet], ports: list[str], options: RobotOptions) -> None:
-        self._cls = cls
-        self._ports = ports
-        self._options = options
-        self._fleet: Fleet | None = None
-
-    def __await__(self) -> Generator[Any, None, Fleet]:
-        return self._open().__await__()
-
-    async def _open(self) -> Fleet:
-        self._fleet = await _open_all(self._cls, self._ports, self._options)
-        return self._fleet
-
-    async def __aenter__(self) -> Fleet:
-        return await self._open()
-
-    async def __aexit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        if self._fleet is not None:
-            await self._fleet.close()

@@ -9,7 +9,7 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import logging
-from collections.abc import AsyncIterator, Callable, Generator
+from collections.abc import AsyncIterator, Callable
 from types import TracebackType
 from typing import Any, Literal, TypeVar, overload
 
@@ -25,6 +25,7 @@ from .events import (
 )
 from .fluke import FlukeMixin
 from .link import Link, LinkStats, Priority
+from .opening import Opening
 from .options import RobotOptions
 from .protocol import commands as cmds
 from .protocol.codecs import ArgValue
@@ -572,29 +573,7 @@ class Robot(FlukeMixin):
         return f"<Robot {self._name or '?'} on {self.port} ({state})>"
 
 
-class _Connecting:
-    """``connect()``'s result: await it for a Robot, or use it as ``async with``."""
-
-    def __init__(self, robot: Robot) -> None:
-        self._robot = robot
-
-    def __await__(self) -> Generator[Any, None, Robot]:
-        return self._open().__await__()
-
-    async def _open(self) -> Robot:
-        await self._robot.open()
-        return self._robot
-
-    async def __aenter__(self) -> Robot:
-        return await self._open()
-
-    async def __aexit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        await self._robot.close()
-
-
-def connect(port: str, *, options: RobotOptions | None = None, **overrides: Any) -> _Connecting:
+def connect(port: str, *, options: RobotOptions | None = None, **overrides: Any) -> Opening[Robot]:
     """Connect to the robot on ``port`` (a device path, ``COM5``, or ``socket://host:port``).
 
     ``robot = await connect(port)`` or ``async with connect(port) as robot:``. Keyword arguments override
@@ -606,4 +585,10 @@ def connect(port: str, *, options: RobotOptions | None = None, **overrides: Any)
             opts = dataclasses.replace(opts, **overrides)
         except TypeError as exc:
             raise TypeError(f"connect(): {exc}") from None
-    return _Connecting(Robot(port, opts))
+    robot = Robot(port, opts)
+
+    async def open_robot() -> Robot:
+        await robot.open()
+        return robot
+
+    return Opening(open_robot, Robot.close)
