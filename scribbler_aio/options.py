@@ -21,6 +21,7 @@ class RobotOptions:
     """
 
     baudrate: int = 38400
+    dtr: bool = False  # DTR at open; low as Myro (a DTR transition resets a Scribbler 2 on a cable)
     backend: Backend | None = None  # None: pyserial-asyncio-fast when installed, else pyserial-asyncio
     open_timeout: float = 5.0
     connect_timeout: float = 10.0

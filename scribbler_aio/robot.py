@@ -146,6 +146,7 @@ class Robot(FlukeMixin):
                     baudrate=opts.baudrate,
                     backend=opts.backend,
                     open_timeout=opts.open_timeout,
+                    dtr=opts.dtr,
                 )
                 self._link = link
                 self._ready = False

@@ -9,12 +9,11 @@ also works (``backend="classic"``), and we still open the port off the loop for 
 from __future__ import annotations
 
 import asyncio
-import functools
 import importlib.util
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TypeVar, cast
+from typing import Any, TypeVar
 
 import anyio
 import serial
@@ -56,6 +55,22 @@ def _pick_backend(backend: Backend | None) -> Backend:
     return backend
 
 
+def _open_port(port: str, baudrate: int, dtr: bool) -> serial.SerialBase:
+    """Runs in a worker thread: opening can block for seconds (Bluetooth, macOS ``tty.*``)."""
+    instance = serial.serial_for_url(port, baudrate=baudrate, do_not_open=True)
+    # Myro opens with DTR low: on a Scribbler 2's serial cable a DTR transition resets the robot
+    # (protocol.md §1). Ptys and sockets ignore it.
+    instance.dtr = dtr
+    instance.open()
+    return instance
+
+
+def _close_when_opened(future: asyncio.Future[serial.SerialBase]) -> None:
+    # the caller stopped waiting (open_timeout); close the port once the thread has opened it
+    if not future.cancelled() and future.exception() is None:
+        future.result().close()
+
+
 async def open_serial(
     port: str,
     protocol_factory: Callable[[], P],
@@ -63,32 +78,39 @@ async def open_serial(
     baudrate: int = 38400,
     backend: Backend | None = None,
     open_timeout: float = 5.0,
+    dtr: bool = False,
 ) -> tuple[asyncio.Transport, P]:
-    """Open ``port`` at 38400 8N1 (protocol.md §1) and connect ``protocol_factory()`` to it."""
+    """Open ``port`` at ``baudrate`` 8N1 (protocol.md §1) and connect ``protocol_factory()`` to it.
+
+    Both backends get a port opened in a worker thread (pyserial-asyncio 0.6 would open it on the
+    event loop), then wrap it in their ``SerialTransport``.
+    """
     chosen = _pick_backend(backend)
     loop = asyncio.get_running_loop()
+    opening = loop.run_in_executor(None, _open_port, port, baudrate, dtr)
     try:
         async with asyncio.timeout(open_timeout):
-            if chosen == "fast":
-                import serial_asyncio_fast
-
-                transport, protocol = await serial_asyncio_fast.create_serial_connection(
-                    loop, protocol_factory, port, baudrate=baudrate
-                )
-            else:
-                import serial_asyncio  # type: ignore[import-untyped]
-
-                # pyserial-asyncio 0.6 would open the port on the event loop; open it in a thread instead
-                opener = functools.partial(serial.serial_for_url, port, baudrate=baudrate)
-                instance = await loop.run_in_executor(None, opener)
-                protocol = protocol_factory()
-                transport = serial_asyncio.SerialTransport(loop, protocol, instance)
+            instance = await asyncio.shield(opening)
     except TimeoutError:
+        opening.add_done_callback(_close_when_opened)
         raise PortOpenError(f"{port}: opening the port took longer than {open_timeout:g} s") from None
     except (serial.SerialException, OSError, ValueError) as exc:
         raise PortOpenError(f"{port}: cannot open: {exc}") from exc
+    except BaseException:
+        opening.add_done_callback(_close_when_opened)
+        raise
+    if chosen == "fast":
+        import serial_asyncio_fast
+
+        transport_cls: Any = serial_asyncio_fast.SerialTransport
+    else:
+        import serial_asyncio  # type: ignore[import-untyped]
+
+        transport_cls = serial_asyncio.SerialTransport
+    protocol = protocol_factory()
+    transport = transport_cls(loop, protocol, instance)
     assert isinstance(transport, asyncio.Transport)
-    return transport, cast(P, protocol)
+    return transport, protocol
 
 
 @dataclass(frozen=True, slots=True)
