@@ -93,6 +93,9 @@ class _Request(Generic[T]):
     internal: bool = False  # the link's own probe
 
 
+_EXPIRED = CommandTimeoutError("the link's deadline passed")  # marker: never raised itself
+
+
 @dataclass(eq=False, slots=True)
 class _Exchange:
     request: _Request[Any]
@@ -344,10 +347,13 @@ class Link(asyncio.Protocol):
                 await self._finish_reset(exchange)
                 return
             deadline = self._deadline(request, expectation)
+            # the link's own deadline: a plain timer on the exchange (cheaper than a timeout scope)
+            timer = asyncio.get_running_loop().call_later(deadline, self._expire, exchange)
             try:
-                async with asyncio.timeout(deadline):
-                    outcome = await exchange.done
-            except TimeoutError:
+                outcome = await exchange.done
+            finally:
+                timer.cancel()
+            if outcome is _EXPIRED:
                 self.stats.timeouts += 1
                 error: ScribblerError = CommandTimeoutError(
                     f"{self.port}: no complete reply to {command.name} within {deadline:.2f} s"
@@ -389,6 +395,11 @@ class Link(asyncio.Protocol):
         finally:
             self._current = None
             self._last_activity = asyncio.get_running_loop().time()
+
+    @staticmethod
+    def _expire(exchange: _Exchange) -> None:
+        if not exchange.done.done():
+            exchange.done.set_result(_EXPIRED)
 
     def _reset_inside(self, exchange: _Exchange, reply: Reply) -> RobotResetError | None:
         """A robot that reboots after echoing sends its broadcast where the reply data should be: the
