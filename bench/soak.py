@@ -140,12 +140,14 @@ async def soak(commands: int, rate: float, seed: int) -> dict[str, Any]:
         elapsed = time.perf_counter() - started
         cpu = time.process_time() - cpu_started
         injected = collections.Counter(f.kind.value for _, f in emu.faults.injected)
+        resyncs = robot.stats.resyncs
     return {
         "tally": tally,
         "elapsed": elapsed,
         "cpu": cpu,
         "injected": injected,
         "exchanges": emu.faults.exchanges,
+        "resyncs": resyncs,
         "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "bound": bound,
     }
@@ -192,6 +194,7 @@ def report(result: dict[str, Any], commands: int, rate: float, seed: int, argv: 
         f"| **wrong results** | **{tally.wrong}** |",
         f"| **hangs** | **{tally.hangs}** |",
         f"| untyped errors | {tally.untyped} |",
+        f"| resyncs (over all links, reconnects included) | {result['resyncs']} |",
         f"| recovery time, median (failure to next correct reply) | {median_ms:.1f} ms |",
         f"| recovery time, worst | {worst_ms:.1f} ms |",
         f"| recoveries measured | {len(rec)} |",

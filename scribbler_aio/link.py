@@ -18,6 +18,7 @@ Rules (GUIDE.md "The link"):
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import enum
 import itertools
 import logging
@@ -82,6 +83,10 @@ class LinkStats:
     broadcasts: int = 0
     garbage_bytes: int = 0
     dropped_before_write: int = 0  # requests whose caller gave up while they were queued
+
+    def plus(self, other: LinkStats) -> LinkStats:
+        """Field-by-field sum (a Robot's counters over the links its reconnects used)."""
+        return LinkStats(*(getattr(self, f.name) + getattr(other, f.name) for f in dataclasses.fields(self)))
 
 
 @dataclass(eq=False, slots=True)

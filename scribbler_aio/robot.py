@@ -118,6 +118,7 @@ class Robot(FlukeMixin):
         self._reinit_task: asyncio.Task[None] | None = None
         self._reconnect_task: asyncio.Task[None] | None = None
         self._claimed = False
+        self._retired_stats = LinkStats()  # counters of links replaced by reconnects
         self._ready = False  # the current link is set up (False while connecting, lost, reconnecting)
         self._initializing = False
 
@@ -268,6 +269,8 @@ class Robot(FlukeMixin):
                 _log.info("[%s] reconnect attempt %d failed: %s", self.port, attempt, exc)
                 delay = min(delay * opts.reconnect_factor, opts.reconnect_max)
                 continue
+            if old is not None:
+                self._retired_stats = self._retired_stats.plus(old.stats)
             self._events.publish(Reconnected(self.port, attempt))
             return
         self._events.publish(ConnectionLost(self.port, error, final=True))
@@ -310,8 +313,9 @@ class Robot(FlukeMixin):
 
     @property
     def stats(self) -> LinkStats:
-        """Wire counters of the current link (exchanges, bytes, timeouts, resyncs)."""
-        return self._require_link(check_open=False).stats
+        """Wire counters since connect (exchanges, bytes, timeouts, resyncs), summed over reconnects."""
+        current = self._require_link(check_open=False).stats
+        return self._retired_stats.plus(current) if self._retired_stats.exchanges else current
 
     @property
     def is_connected(self) -> bool:

@@ -189,6 +189,8 @@ async def test_reconnect_brings_the_same_robot_back_reinitialised() -> None:
         assert not lost.final
         assert await bot.get_all() == SENSORS  # the same Robot object works again
         assert bot.name == "Scribby"
+        # the counters add up over both links: the lost link's exchanges are still counted
+        assert bot.stats.exchanges > bot._require_link().stats.exchanges
 
 
 async def test_reconnect_gives_up_after_its_attempts() -> None:
