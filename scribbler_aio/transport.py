@@ -83,10 +83,26 @@ async def open_serial(
     """Open ``port`` at ``baudrate`` 8N1 (protocol.md §1) and connect ``protocol_factory()`` to it.
 
     Both backends get a port opened in a worker thread (pyserial-asyncio 0.6 would open it on the
-    event loop), then wrap it in their ``SerialTransport``.
+    event loop), then wrap it in their ``SerialTransport``; with pyserial-asyncio-fast a ``socket://``
+    URL runs on asyncio's own socket transport instead, as that backend does.
     """
     chosen = _pick_backend(backend)
     loop = asyncio.get_running_loop()
+    if chosen == "fast" and port.startswith("socket://"):
+        # pyserial-asyncio-fast runs socket:// URLs on asyncio's own socket transport: no polling
+        import serial_asyncio_fast
+
+        try:
+            async with asyncio.timeout(open_timeout):
+                transport, protocol = await serial_asyncio_fast.create_serial_connection(
+                    loop, protocol_factory, port, baudrate=baudrate
+                )
+        except TimeoutError:
+            raise PortOpenError(f"{port}: connecting took longer than {open_timeout:g} s") from None
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise PortOpenError(f"{port}: cannot open: {exc}") from exc
+        assert isinstance(transport, asyncio.Transport)
+        return transport, protocol  # type: ignore[return-value]
     opening = loop.run_in_executor(None, _open_port, port, baudrate, dtr)
     try:
         async with asyncio.timeout(open_timeout):
