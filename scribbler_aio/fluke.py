@@ -16,8 +16,8 @@ from .errors import FlukeRequiredError
 from .picture import Picture, PictureMode, picture_from_jpeg, picture_from_vyuy
 from .protocol import commands as cmds
 from .protocol.codecs import ArgValue
-from .protocol.commands import Command, window_size
-from .protocol.models import JpegScan
+from .protocol.commands import Command
+from .protocol.models import JpegScan, Window
 
 if TYPE_CHECKING:
     from .link import Link
@@ -49,26 +49,6 @@ _DONGLE_IR_DEFAULT = 135
 _RLE_DELAY = 90  # "Bad Things happen if not 90" (Myro)
 _BLOB_DEFAULT = (0, 255, 51, 136, 190, 255)  # Myro's default SET_RLE box: y, u, v bounds (reddish)
 _BLOB_THRESHOLD = 4
-
-
-@dataclass(frozen=True, slots=True)
-class Window:
-    """A camera window as SET_WINDOW defines it: inclusive bounds and steps."""
-
-    x_low: int
-    y_low: int
-    x_high: int
-    y_high: int
-    x_step: int = 1
-    y_step: int = 1
-
-    @property
-    def size(self) -> int:
-        """How many bytes GET_WINDOW answers for it."""
-        return window_size(self.x_low, self.y_low, self.x_high, self.y_high, self.x_step, self.y_step)
-
-    def args(self) -> tuple[int, int, int, int, int, int]:
-        return (self.x_low, self.y_low, self.x_high, self.y_high, self.x_step, self.y_step)
 
 
 # getBright's three windows (Myro, Appendix A): left, center and right thirds, every other column

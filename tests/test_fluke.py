@@ -18,7 +18,7 @@ import pytest
 import scribbler_aio
 from scribbler_aio import FlukeRequiredError, ProtocolError, Robot, SensorReading
 from scribbler_aio.emulator import Emulator, EmulatorConfig
-from scribbler_aio.emulator.camera import ColourBox, WindowSpec
+from scribbler_aio.emulator.camera import ColourBox
 from scribbler_aio.emulator.fluke_state import FlukeState
 from scribbler_aio.fluke import BRIGHT_WINDOWS, Window
 from scribbler_aio.protocol import commands as C
@@ -137,7 +137,7 @@ async def test_every_fluke_command_over_the_pty() -> None:
         assert state.ir_power == 200
         assert state.memory(3, 4) == 0xFF  # written, then its page erased
         assert state.back_led == 212
-        assert state.windows[3] == WindowSpec(10, 20, 30, 40, 1, 2)
+        assert state.windows[3] == Window(10, 20, 30, 40, 1, 2)
         assert state.camera[0x10] == 0x33
         assert state.ir_sent == [b"hi!"]
         assert state.ir_emitters == 5
@@ -153,7 +153,7 @@ async def test_connect_sends_myros_fluke_set_up() -> None:
         assert sent[start : start + len(INIT_SEQUENCE)] == INIT_SEQUENCE
         assert emu.received[start - 1][0] == C.Opcode.GET_INFO  # right after GET_INFO, as Myro
         assert state.camera == {0x12: 0x14, 0x13: 0xA3}
-        assert [state.windows[i] for i in range(3)] == [WindowSpec(*w.args()) for w in BRIGHT_WINDOWS]
+        assert [state.windows[i] for i in range(3)] == [Window(*w.args()) for w in BRIGHT_WINDOWS]
         assert state.ir_power == 135
         assert state.colour_box == ColourBox(0, 255, 51, 136, 190, 255)
         assert robot.has_fluke

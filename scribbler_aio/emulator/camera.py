@@ -11,9 +11,10 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
+from ..protocol.models import Window
 from .jpeg import encode_gray, encode_ycbcr422, rgb_to_ycbcr
 
-__all__ = ["HEIGHT", "WIDTH", "ColourBox", "Scene", "WindowSpec"]
+__all__ = ["EMPTY_WINDOW", "HEIGHT", "WIDTH", "ColourBox", "Scene"]
 
 WIDTH = 256
 HEIGHT = 192
@@ -31,26 +32,7 @@ BARS: tuple[tuple[int, int, int], ...] = (
 )
 BAR_ROWS = 128
 GRAY_STEPS = tuple(round(i * 255 / 7) for i in range(8))
-
-
-@dataclass(frozen=True, slots=True)
-class WindowSpec:
-    """SET_WINDOW's values: inclusive bounds, steps."""
-
-    x_low: int = 0
-    y_low: int = 0
-    x_high: int = 0
-    y_high: int = 0
-    x_step: int = 0
-    y_step: int = 0
-
-    def positions(self) -> list[tuple[int, int]]:
-        """(x, y) of the window's bytes in firmware order (y outer, x inner); none if empty."""
-        if self.x_step <= 0 or self.y_step <= 0:
-            return []
-        xs = range(self.x_low, min(self.x_high, WIDTH - 1) + 1, self.x_step)
-        ys = range(self.y_low, min(self.y_high, HEIGHT - 1) + 1, self.y_step)
-        return [(x, y) for y in ys for x in xs]
+EMPTY_WINDOW = Window(0, 0, 0, 0, 0, 0)  # a window never set answers nothing
 
 
 @dataclass(frozen=True, slots=True)

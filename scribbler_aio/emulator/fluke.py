@@ -19,8 +19,8 @@ from typing import Any, Protocol
 
 from ..protocol.codecs import ArgValue
 from ..protocol.commands import PACKET_SIZE, Command, Opcode, Target, by_opcode
-from ..protocol.models import JpegScan
-from .camera import ColourBox, WindowSpec
+from ..protocol.models import JpegScan, Window
+from .camera import ColourBox
 from .config import EmulatorConfig
 from .fluke_state import (
     COMA,
@@ -128,7 +128,7 @@ class FlukeBehaviour:
 
     def set_window(self, args: Mapping[str, ArgValue]) -> None:
         names = ("x_low", "y_low", "x_high", "y_high", "x_step", "y_step")
-        self.state.windows[_int(args, "window")] = WindowSpec(*(_int(args, n) for n in names))
+        self.state.windows[_int(args, "window")] = Window(*(_int(args, n) for n in names))
 
     def write_memory(self, args: Mapping[str, ArgValue]) -> None:
         self.state.serial_memory[(_int(args, "page"), _int(args, "offset"))] = _int(args, "value")

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .camera import ColourBox, Scene, WindowSpec
+from ..protocol.models import Window
+from .camera import EMPTY_WINDOW, HEIGHT, WIDTH, ColourBox, Scene
 from .config import EmulatorConfig
 
 __all__ = ["DEFAULT_BATTERY", "FlukeState", "SCRIBBLER_FORWARD_MARK"]
@@ -34,7 +35,7 @@ class FlukeState:
     front_led: bool = False
     back_led: int = 0
     camera: dict[int, int] = field(default_factory=lambda: {COMA: 0x14, COMB: 0xA3})
-    windows: dict[int, WindowSpec] = field(default_factory=dict)
+    windows: dict[int, Window] = field(default_factory=dict)
     colour_box: ColourBox = field(default_factory=ColourBox)
     rle_settings: tuple[int, int] = (90, 4)  # delay, threshold
     serial_memory: dict[tuple[int, int], int] = field(default_factory=dict)
@@ -59,12 +60,12 @@ class FlukeState:
 
     # -- what the vision code computes (protocol.md §3.2) ------------------------------------------------
 
-    def window(self, index: int) -> WindowSpec:
-        return self.windows.get(index, WindowSpec())
+    def window(self, index: int) -> Window:
+        return self.windows.get(index, EMPTY_WINDOW)
 
     def window_bytes(self, index: int) -> bytes:
         frame = self.scene.frame()
-        return bytes(frame[y * 256 + x] for x, y in self.window(index).positions())
+        return bytes(frame[y * 256 + x] for x, y in self.window(index).positions(WIDTH, HEIGHT))
 
     def window_light(self, index: int) -> int:
         if self.bright is not None and 0 <= index < 3:
@@ -85,7 +86,7 @@ class FlukeState:
         runs.append(count)
         return tuple(runs[: RLE_BUFFER // 2])
 
-    def blob_in(self, window: WindowSpec | None = None) -> tuple[int, int, int]:
+    def blob_in(self, window: Window | None = None) -> tuple[int, int, int]:
         """(pixel count, mean x, mean y) of the pixels whose unit is inside the colour box."""
         if window is None and self.blob is not None:
             return self.blob

@@ -39,6 +39,7 @@ from .codecs import (
     RawBytes,
     ReplyCodec,
 )
+from .models import Window
 from .shapes import Fixed
 
 __all__ = [
@@ -177,11 +178,8 @@ def _robot_id_delay(args: Mapping[str, ArgValue]) -> float:
 
 
 def window_size(x_low: int, y_low: int, x_high: int, y_high: int, x_step: int, y_step: int) -> int:
-    """How many bytes GET_WINDOW answers for a window set with these SET_WINDOW values (bounds
-    inclusive, y outer, x inner, protocol.md §3.2); 0 for an empty window."""
-    if x_step <= 0 or y_step <= 0 or x_high < x_low or y_high < y_low:
-        return 0
-    return ((x_high - x_low) // x_step + 1) * ((y_high - y_low) // y_step + 1)
+    """How many bytes GET_WINDOW answers for a window set with these SET_WINDOW values (protocol.md §3.2)."""
+    return Window(x_low, y_low, x_high, y_high, x_step, y_step).size
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-__all__ = ["Announcement", "BinarySensors", "JpegScan", "Model", "RobotInfo", "SensorReading"]
+__all__ = ["Announcement", "BinarySensors", "JpegScan", "Model", "RobotInfo", "SensorReading", "Window"]
 
 Model = Literal["Scribbler", "Scribbler2"]
 
@@ -83,3 +83,36 @@ class JpegScan:
 
     data: bytes
     timestamps: tuple[int, int, int] = (0, 0, 0)
+
+
+@dataclass(frozen=True, slots=True)
+class Window:
+    """A Fluke camera window as SET_WINDOW defines it: inclusive bounds and steps (protocol.md §3.2).
+    The client configures windows with it; the emulator computes their bytes with it."""
+
+    x_low: int
+    y_low: int
+    x_high: int
+    y_high: int
+    x_step: int = 1
+    y_step: int = 1
+
+    @property
+    def size(self) -> int:
+        """How many bytes GET_WINDOW answers for it (y outer, x inner); 0 for an empty window."""
+        if self.x_step <= 0 or self.y_step <= 0 or self.x_high < self.x_low or self.y_high < self.y_low:
+            return 0
+        columns = (self.x_high - self.x_low) // self.x_step + 1
+        return columns * ((self.y_high - self.y_low) // self.y_step + 1)
+
+    def args(self) -> tuple[int, int, int, int, int, int]:
+        """SET_WINDOW's arguments after the window number."""
+        return (self.x_low, self.y_low, self.x_high, self.y_high, self.x_step, self.y_step)
+
+    def positions(self, width: int, height: int) -> list[tuple[int, int]]:
+        """(x, y) of the window's bytes in firmware order, clipped to a ``width`` x ``height`` frame."""
+        if self.x_step <= 0 or self.y_step <= 0:
+            return []
+        xs = range(self.x_low, min(self.x_high, width - 1) + 1, self.x_step)
+        ys = range(self.y_low, min(self.y_high, height - 1) + 1, self.y_step)
+        return [(x, y) for y in ys for x in xs]
