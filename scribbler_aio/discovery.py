@@ -29,6 +29,7 @@ from .errors import ConnectionLostError, PortOpenError, ScribblerError
 from .options import RobotOptions
 from .protocol.models import Announcement, RobotInfo
 from .protocol.parser import Broadcast, Garbage, ReplyParser
+from .protocol.wire import broadcast_frame, broadcast_name
 from .registry import is_claimed
 from .robot import connect
 from .transport import is_candidate_port, list_port_infos, open_serial
@@ -345,8 +346,9 @@ async def _watch_port(
 
 
 def _broadcast_form(name: str) -> str:
-    # a broadcast carries the first 9 bytes of the stored name; NUL and space padding are stripped
-    return name[:9].replace("\x00", "").strip()
+    # what a broadcast of this name carries: its first 9 bytes, NUL and space padding stripped (a
+    # character latin-1 cannot store can never be heard; it becomes "?")
+    return broadcast_name(broadcast_frame(name.encode("latin-1", "replace")))
 
 
 async def find_robot(

@@ -37,6 +37,7 @@ from scribbler_aio.protocol import (
     codecs,
 )
 from scribbler_aio.protocol import commands as C
+from scribbler_aio.protocol.wire import BROADCAST_MAGIC, BROADCAST_SIZE, fluke_rewrite_motors
 
 # the robot's 9-byte packet commands; the Fluke's own commands are tested in test_fluke.py
 COMMANDS = tuple(c for c in TABLE if c.target is Target.ROBOT)
@@ -533,7 +534,7 @@ def test_fluke_rewrite_property(right: int, left: int) -> None:
     pkt = packet("SET_MOTORS", right, left)
     candidates = C.SET_MOTORS.echo_candidates(pkt, via_fluke=True)
     assert candidates[0] == pkt
-    assert bytes([109, 200 - left, 200 - right]) + bytes(6) in candidates
+    assert fluke_rewrite_motors(pkt) in candidates  # its values: the vectors above
     assert len(set(candidates)) == len(candidates)
     assert all(len(c) == PACKET_SIZE for c in candidates)
 
@@ -761,6 +762,6 @@ def test_robot_info_from_a_fluke_spliced_s1_line_on_the_wire() -> None:
     ],
 )
 def test_broadcast_name(raw: bytes, name: str) -> None:
-    assert len(raw) == codecs.BROADCAST_SIZE == 14
-    assert raw.startswith(codecs.BROADCAST_MAGIC)
+    assert len(raw) == BROADCAST_SIZE == 14
+    assert raw.startswith(BROADCAST_MAGIC)
     assert broadcast_name(raw) == name

@@ -25,8 +25,8 @@ from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, invariant, rule, run_state_machine_as_test
 
 from scribbler_aio.errors import ProtocolError
+from scribbler_aio.protocol import COMMANDS as TABLE
 from scribbler_aio.protocol import (
-    BROADCAST_SIZE,
     Broadcast,
     Command,
     Event,
@@ -46,8 +46,8 @@ from scribbler_aio.protocol import (
     by_name,
     codecs,
 )
-from scribbler_aio.protocol import COMMANDS as TABLE
 from scribbler_aio.protocol import commands as C
+from scribbler_aio.protocol.wire import BROADCAST_MAGIC, BROADCAST_SIZE
 
 # the robot's 9-byte packet commands (the Fluke's own reply shapes are tested in test_emulator_fluke.py)
 COMMANDS = tuple(c for c in TABLE if c.target is Target.ROBOT)
@@ -719,7 +719,9 @@ any_expectation = st.one_of(table_expectations().map(lambda ce: ce[1]), syntheti
 
 chunks_of_noise = st.one_of(
     st.binary(max_size=24),
-    st.sampled_from([b"I", b"IP", b"IPRE", BROADCAST, BROADCAST[:9], BROADCAST[9:], b"\n", b"A" + bytes(8)]),
+    st.sampled_from(
+        [b"I", b"IP", BROADCAST_MAGIC, BROADCAST, BROADCAST[:9], BROADCAST[9:], b"\n", b"A" + bytes(8)]
+    ),
 )
 
 

@@ -37,14 +37,15 @@ EMPTY_WINDOW = Window(0, 0, 0, 0, 0, 0)  # a window never set answers nothing
 
 @dataclass(frozen=True, slots=True)
 class ColourBox:
-    """SET_RLE's YUV box (the delay and smoothing threshold do not change the emulated result)."""
+    """SET_RLE's YUV box (the delay and smoothing threshold do not change the emulated result); its fields
+    are fluke_facts.RLE_FIELDS, in wire order."""
 
-    y_low: int = 0
-    y_high: int = 255
-    u_low: int = 51
-    u_high: int = 136
-    v_low: int = 190
-    v_high: int = 255
+    y_low: int
+    y_high: int
+    u_low: int
+    u_high: int
+    v_low: int
+    v_high: int
 
     def contains(self, y: int, u: int, v: int) -> bool:
         return (

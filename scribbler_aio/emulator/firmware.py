@@ -12,8 +12,8 @@ import logging
 from collections.abc import Callable
 from typing import Any
 
-from ..protocol.codecs import BROADCAST_MAGIC, BROADCAST_SIZE
 from ..protocol.commands import PACKET_SIZE, Command, Opcode, Target, by_opcode
+from ..protocol.wire import broadcast_frame
 from .config import EmulatorConfig
 from .faults import Fault, FaultKind, FaultPlan
 from .handlers import RobotHandler, robot_handlers
@@ -149,8 +149,7 @@ class RobotFirmware:
         logger.debug("%s: robot booted (%d), broadcasting=%s", self.label, self.boots, self._broadcasting)
 
     def _broadcast(self) -> None:
-        frame = BROADCAST_MAGIC + self.state.name[:9] + b"\x00"  # protocol.md §4.3
-        assert len(frame) == BROADCAST_SIZE
+        frame = broadcast_frame(self.state.name)  # protocol.md §4.3
         led_l, led_c, led_r = self.state.leds
         self.state.leds = (led_l, led_c ^ 1, led_r)  # the firmware toggles the centre LED
         self.broadcasts += 1
@@ -242,7 +241,7 @@ class RobotFirmware:
             elif fault.kind is FaultKind.GARBAGE_AFTER:
                 tail += fault.garbage
             elif fault.kind is FaultKind.BROADCAST:
-                tail += BROADCAST_MAGIC + self.state.name[:9] + b"\x00"
+                tail += broadcast_frame(self.state.name)
         self._send(body + tail)
         return True
 

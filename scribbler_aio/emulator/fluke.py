@@ -19,15 +19,22 @@ from typing import Any, Protocol
 
 from ..protocol.codecs import ArgValue
 from ..protocol.commands import PACKET_SIZE, Command, Opcode, Target, by_opcode
+from ..protocol.fluke_facts import (
+    CAMERA_BOOT,
+    CAMERA_COMA,
+    COMA_WHITE_BALANCE,
+    FLUKE_FORWARD_MARK,
+    ORIENTATION_ADDRESS,
+    RLE_FIELDS,
+    SCRIBBLER_FORWARD_MARK,
+    WINDOW_FIELDS,
+    fluke_forward_from_mark,
+)
 from ..protocol.models import JpegScan, Window
+from ..protocol.wire import fluke_rewrite_motors
 from .camera import ColourBox
 from .config import EmulatorConfig
-from .fluke_state import (
-    COMA,
-    FLUKE_FORWARD_MARK,
-    SCRIBBLER_FORWARD_MARK,
-    FlukeState,
-)
+from .fluke_state import FlukeState
 from .trace import Hex
 
 __all__ = ["Fluke", "FlukeBehaviour", "FlukeHandler", "HostSink", "fluke_handlers"]
@@ -41,8 +48,9 @@ FlukeHandler = Callable[[Mapping[str, ArgValue]], object]
 INFO_FALLBACK_SECONDS = 1.0
 
 
-_WHITE_BALANCE_ON = 0x14 | 0x04  # SET_WHITE_BALANCE writes COMA (protocol.md §3.2)
-_WHITE_BALANCE_OFF = 0x14 & ~0x04
+# SET_(NO_)WHITE_BALANCE write COMA's boot value with the white balance bit set / cleared (protocol.md §3.2)
+_WHITE_BALANCE_ON = CAMERA_BOOT[CAMERA_COMA] | COMA_WHITE_BALANCE
+_WHITE_BALANCE_OFF = CAMERA_BOOT[CAMERA_COMA] & ~COMA_WHITE_BALANCE
 _ROBOT_ID = {"scribbler": "SCRIBBLER-1", "scribbler2": "SCRIBBLER-2"}
 
 
@@ -90,8 +98,8 @@ class FlukeBehaviour:
             Opcode.SET_DIMMER_LED: lambda a: self.set("back_led", _int(a, "value"), a),
             Opcode.SET_WINDOW: self.set_window,
             Opcode.SET_FORWARDNESS: self.set_forwardness,
-            Opcode.SET_WHITE_BALANCE: partial(self.set_camera, COMA, _WHITE_BALANCE_ON),
-            Opcode.SET_NO_WHITE_BALANCE: partial(self.set_camera, COMA, _WHITE_BALANCE_OFF),
+            Opcode.SET_WHITE_BALANCE: partial(self.set_camera, CAMERA_COMA, _WHITE_BALANCE_ON),
+            Opcode.SET_NO_WHITE_BALANCE: partial(self.set_camera, CAMERA_COMA, _WHITE_BALANCE_OFF),
             Opcode.SET_CAM_PARAM: lambda a: self.set_camera(_int(a, "address"), _int(a, "value"), a),
             Opcode.GET_JPEG_GRAY_HEADER: lambda a: s.scene.jpeg(color=False)[0],
             Opcode.GET_JPEG_GRAY_SCAN: partial(self.scan, False),
@@ -123,12 +131,10 @@ class FlukeBehaviour:
 
     def set_rle(self, args: Mapping[str, ArgValue]) -> None:
         self.state.rle_settings = (_int(args, "delay"), _int(args, "threshold"))
-        names = ("y_low", "y_high", "u_low", "u_high", "v_low", "v_high")
-        self.state.colour_box = ColourBox(*(_int(args, n) for n in names))
+        self.state.colour_box = ColourBox(*(_int(args, n) for n in RLE_FIELDS))
 
     def set_window(self, args: Mapping[str, ArgValue]) -> None:
-        names = ("x_low", "y_low", "x_high", "y_high", "x_step", "y_step")
-        self.state.windows[_int(args, "window")] = Window(*(_int(args, n) for n in names))
+        self.state.windows[_int(args, "window")] = Window(*(_int(args, n) for n in WINDOW_FIELDS))
 
     def write_memory(self, args: Mapping[str, ArgValue]) -> None:
         self.state.serial_memory[(_int(args, "page"), _int(args, "offset"))] = _int(args, "value")
@@ -139,9 +145,10 @@ class FlukeBehaviour:
             del self.state.serial_memory[key]
 
     def set_forwardness(self, args: Mapping[str, ArgValue]) -> None:
-        # 0 writes 0xDF to (0, 0): scribbler-forward; the rewrite follows at once (protocol.md §3.2)
+        # 0 writes the scribbler-forward mark; the rewrite follows at once (protocol.md §3.2)
         fluke_forward = bool(_int(args, "fluke_forward"))
-        self.state.serial_memory[(0, 0)] = FLUKE_FORWARD_MARK if fluke_forward else SCRIBBLER_FORWARD_MARK
+        mark = FLUKE_FORWARD_MARK if fluke_forward else SCRIBBLER_FORWARD_MARK
+        self.state.serial_memory[ORIENTATION_ADDRESS] = mark
         self.state.fluke_forward = fluke_forward
 
     def set_camera(self, address: int, value: int, args: Mapping[str, ArgValue]) -> None:
@@ -210,7 +217,7 @@ class Fluke:
 
     def power_on(self) -> None:
         # the orientation is read from flash at boot (protocol.md §2.3)
-        self.state.fluke_forward = self.state.memory(0, 0) != SCRIBBLER_FORWARD_MARK
+        self.state.fluke_forward = fluke_forward_from_mark(self.state.memory(*ORIENTATION_ADDRESS))
         self._rx_event = asyncio.Event()
         self._rx.clear()
         self.relaying = False
@@ -269,9 +276,9 @@ class Fluke:
         if first == Opcode.SET_MOTORS and self.state.fluke_forward:
             while len(packet) < 3:
                 packet += await self._take(3 - len(packet))
-            # fluke-forward orientation: left/right swapped and mirrored, 200 - x (protocol.md §2.3);
-            # the robot echoes (and acts on) what it received, as in the seed's trace
-            self._to_robot(bytes([first, (200 - packet[2]) & 0xFF, (200 - packet[1]) & 0xFF]))
+            # fluke-forward orientation: left/right swapped and mirrored (protocol.md §2.3); the robot
+            # echoes (and acts on) what it received, as in the seed's trace
+            self._to_robot(fluke_rewrite_motors(bytes(packet)))
         else:
             self._to_robot(bytes([first]))
         while len(packet) < PACKET_SIZE:

@@ -4,25 +4,35 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..protocol.fluke_facts import (
+    BATTERY_DIVISOR,
+    BLOB_DEFAULT,
+    BLOB_THRESHOLD,
+    CAMERA_BOOT,
+    CAMERA_COMA,
+    COMA_WHITE_BALANCE,
+    DONGLE_IR_DEFAULT,
+    FLUKE_FORWARD_MARK,
+    ORIENTATION_ADDRESS,
+    RLE_DELAY,
+    SCRIBBLER_FORWARD_MARK,
+)
 from ..protocol.models import Window
 from .camera import EMPTY_WINDOW, HEIGHT, WIDTH, ColourBox, Scene
 from .config import EmulatorConfig
 
+# SCRIBBLER_FORWARD_MARK is re-exported: the orientation marks are defined in protocol/fluke_facts.py
 __all__ = ["DEFAULT_BATTERY", "FlukeState", "SCRIBBLER_FORWARD_MARK"]
 
-DEFAULT_BATTERY = round(7.5 * 20.9813)  # raw A/D of a fresh set of batteries (protocol.md §10)
-SCRIBBLER_FORWARD_MARK = 0xDF  # serial memory (0, 0): 0xDF = scribbler-forward (protocol.md §2.3)
-FLUKE_FORWARD_MARK = 0x00
+DEFAULT_BATTERY = round(7.5 * BATTERY_DIVISOR)  # raw A/D of a fresh set of batteries (protocol.md §10)
 ERASED = 0xFF  # a flash byte never written
 RLE_BUFFER = 2048  # the Fluke's run-length buffer, in bytes (vision.c)
-COMA, COMB = 0x12, 0x13
-COMA_WHITE_BALANCE = 0x04
 
 
 @dataclass(slots=True)
 class FlukeState:
-    """Mutable on purpose. ``battery`` is GET_BATTERY's raw value (volts x 20.9813); ``obstacle`` the
-    left/center/right IR pulse counts; ``bright`` and ``blob``, when set, override what the camera code
+    """Mutable on purpose. ``battery`` is GET_BATTERY's raw value (volts x BATTERY_DIVISOR); ``obstacle``
+    the left/center/right IR pulse counts; ``bright`` and ``blob``, when set, override what the camera code
     computes from the ``scene``; ``serial_memory`` maps (page, offset) to bytes (0xFF = erased);
     ``fluke_forward`` is the orientation the firmware uses for the SET_MOTORS rewrite."""
 
@@ -31,13 +41,13 @@ class FlukeState:
     bright: tuple[int, int, int] | None = None
     blob: tuple[int, int, int] | None = None
     scene: Scene = field(default_factory=Scene)
-    ir_power: int = 135  # the Fluke's boot value
+    ir_power: int = DONGLE_IR_DEFAULT  # the Fluke's boot value
     front_led: bool = False
     back_led: int = 0
-    camera: dict[int, int] = field(default_factory=lambda: {COMA: 0x14, COMB: 0xA3})
+    camera: dict[int, int] = field(default_factory=lambda: dict(CAMERA_BOOT))
     windows: dict[int, Window] = field(default_factory=dict)
-    colour_box: ColourBox = field(default_factory=ColourBox)
-    rle_settings: tuple[int, int] = (90, 4)  # delay, threshold
+    colour_box: ColourBox = field(default_factory=lambda: ColourBox(*BLOB_DEFAULT))  # as Myro sets it
+    rle_settings: tuple[int, int] = (RLE_DELAY, BLOB_THRESHOLD)  # delay, threshold
     serial_memory: dict[tuple[int, int], int] = field(default_factory=dict)
     fluke_forward: bool = True
     ir_emitters: int = 0
@@ -48,12 +58,13 @@ class FlukeState:
     @classmethod
     def factory(cls, config: EmulatorConfig) -> FlukeState:
         state = cls(fluke_forward=config.fluke_forward)
-        state.serial_memory[(0, 0)] = FLUKE_FORWARD_MARK if config.fluke_forward else SCRIBBLER_FORWARD_MARK
+        mark = FLUKE_FORWARD_MARK if config.fluke_forward else SCRIBBLER_FORWARD_MARK
+        state.serial_memory[ORIENTATION_ADDRESS] = mark
         return state
 
     @property
     def white_balance(self) -> bool:
-        return bool(self.camera.get(COMA, 0) & COMA_WHITE_BALANCE)
+        return bool(self.camera.get(CAMERA_COMA, 0) & COMA_WHITE_BALANCE)
 
     def memory(self, page: int, offset: int) -> int:
         return self.serial_memory.get((page, offset), ERASED)

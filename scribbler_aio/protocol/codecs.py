@@ -9,6 +9,7 @@ from typing import Generic, TypeVar
 from ..errors import ProtocolError
 from .models import BinarySensors, JpegScan, SensorReading
 from .shapes import Fixed, LengthPrefixed, Line, NoReply, ReplyShape, UntilMarker
+from .wire import BROADCAST_SIZE, is_broadcast
 
 __all__ = [
     "BINARY_SENSORS",
@@ -230,8 +231,6 @@ class _Bytes8(ReplyCodec[bytes]):
         return bytes(value)
 
 
-BROADCAST_MAGIC = b"IPRE"
-BROADCAST_SIZE = 14  # "IPRE" + 9 name bytes + NUL (protocol.md §4.3)
 GET_INFO_ECHO = b"P" + bytes(8)  # our GET_INFO packet, which a Scribbler 1 echoes into the line
 
 
@@ -248,11 +247,7 @@ class _InfoLine(ReplyCodec[str]):
             changed = False
             if text.startswith(GET_INFO_ECHO):
                 text, changed = text[len(GET_INFO_ECHO) :], True
-            if (
-                text.startswith(BROADCAST_MAGIC)
-                and len(text) >= BROADCAST_SIZE
-                and text[BROADCAST_SIZE - 1] == 0
-            ):
+            if is_broadcast(text[:BROADCAST_SIZE]):
                 text, changed = text[BROADCAST_SIZE:], True
         # A Fluke may splice its "fluke:x.y.z," inside our echo's padding (protocol.md §2.3): drop the
         # NULs, then the echoed "P" (and an echo-mode "P" left over), as Myro does; no key starts with P.

@@ -13,8 +13,8 @@ import enum
 from dataclasses import dataclass
 
 from ..errors import ProtocolError
-from .codecs import BROADCAST_MAGIC, BROADCAST_SIZE
 from .shapes import Fixed, ReplyShape
+from .wire import BROADCAST_MAGIC, BROADCAST_SIZE, broadcast_name
 
 __all__ = [
     "Broadcast",
@@ -25,6 +25,7 @@ __all__ = [
     "Reply",
     "ReplyFailed",
     "ReplyParser",
+    "broadcast_name",
 ]
 
 
@@ -85,11 +86,6 @@ class ParserState(enum.Enum):
 
 
 _IDLE, _ECHO, _BODY = ParserState.IDLE, ParserState.ECHO, ParserState.BODY
-
-
-def broadcast_name(raw: bytes) -> str:
-    """The name in a broadcast: the 9 name bytes with NULs removed and spaces stripped (Myro search())."""
-    return raw[4:13].replace(b"\x00", b"").decode("latin-1").strip()
 
 
 class ReplyParser:
