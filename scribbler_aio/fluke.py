@@ -1,7 +1,9 @@
 """The IPRE Fluke's own features, as a mixin of :class:`~scribbler_aio.robot.Robot`: camera, obstacle and
 brightness sensors, battery, LEDs, IR, orientation (reference/protocol.md §3.2, §5).
 
-Fluke commands share the robot's link, so they are serialised with robot commands and can never
+The mixin's contract is public in both directions (docs/design.md): it needs ``port``, ``has_fluke``
+and ``execute()`` from its host, and gives the host :meth:`FlukeMixin.set_up_fluke`, which connect
+runs. Fluke commands share the robot's link, so they are serialised with robot commands and can never
 corrupt each other. Every method raises :class:`FlukeRequiredError` before writing anything when the
 robot was connected without a Fluke.
 """
@@ -17,12 +19,25 @@ from .picture import Picture, PictureMode, picture_from_jpeg, picture_from_vyuy
 from .protocol import commands as cmds
 from .protocol.codecs import ArgValue
 from .protocol.commands import Command
+from .protocol.fluke_facts import (
+    BATTERY_DIVISOR,
+    BLOB_DEFAULT,
+    BLOB_THRESHOLD,
+    BRIGHT_WINDOWS,
+    CAMERA_COMA,
+    CAMERA_COMB,
+    COMA_DEFAULT,
+    COMB_DEFAULT,
+    DONGLE_IR_DEFAULT,
+    ORIENTATION_ADDRESS,
+    RLE_DELAY,
+    RLE_FIELDS,
+    WINDOW_FIELDS,
+    fluke_forward_from_mark,
+)
 from .protocol.models import JpegScan, Window
 
-if TYPE_CHECKING:
-    from .link import Link
-
-__all__ = ["BATTERY_DIVISOR", "FlukeMixin", "Forwardness", "Window"]
+__all__ = ["BATTERY_DIVISOR", "BRIGHT_WINDOWS", "FlukeMixin", "Forwardness", "Window"]
 
 _log = logging.getLogger(__name__)
 T = TypeVar("T")
@@ -30,29 +45,13 @@ T = TypeVar("T")
 Position = Literal["left", "center", "right"]
 Forwardness = Literal["fluke", "scribbler"]
 
-BATTERY_DIVISOR = 20.9813  # GET_BATTERY raw A/D counts per volt (protocol.md §3.2)
-SCRIBBLER_FORWARD_MARK = 0xDF  # serial memory (0, 0) = 0xDF: scribbler-forward; anything else: fluke
 _POSITIONS: tuple[Position, ...] = ("left", "center", "right")
 _OBSTACLE: dict[str, Command[int]] = {
     "left": cmds.GET_DONGLE_L_IR,
     "center": cmds.GET_DONGLE_C_IR,
     "right": cmds.GET_DONGLE_R_IR,
 }
-_WINDOW_FIELDS = ("x_low", "y_low", "x_high", "y_high", "x_step", "y_step")
 _WINDOW_OF: dict[str, int] = {"left": 0, "center": 1, "right": 2}
-# OV7649 registers Myro sets at connect (protocol.md §4.1, Appendix A)
-CAMERA_COMA = 0x12
-CAMERA_COMB = 0x13
-_COMA_DEFAULT = 0x14
-_COMB_DEFAULT = 0xA3 | 3
-_DONGLE_IR_DEFAULT = 135
-_RLE_DELAY = 90  # "Bad Things happen if not 90" (Myro)
-_BLOB_DEFAULT = (0, 255, 51, 136, 190, 255)  # Myro's default SET_RLE box: y, u, v bounds (reddish)
-_BLOB_THRESHOLD = 4
-
-
-# getBright's three windows (Myro, Appendix A): left, center and right thirds, every other column
-BRIGHT_WINDOWS = (Window(3, 0, 128, 191, 2, 1), Window(65, 0, 190, 191, 2, 1), Window(129, 0, 254, 191, 2, 1))
 
 
 @dataclass(slots=True)
@@ -87,45 +86,42 @@ class FlukeMixin:
         @property
         def has_fluke(self) -> bool: ...
 
-        def _require_link(self, *, check_open: bool = True) -> Link: ...
+        async def execute(self, command: Command[T], *args: ArgValue) -> T: ...
 
     # -- plumbing -----------------------------------------------------------------------------------
 
-    def _fluke_link(self) -> Link:
-        link = self._require_link()
+    def _require_fluke(self) -> None:
         if not self.has_fluke:
             raise FlukeRequiredError(f"{self.port}: this needs a Fluke, and none was found at connect")
-        return link
 
     async def _fluke(self, command: Command[T], *args: ArgValue) -> T:
-        return await self._fluke_link().request(command, *args)
+        self._require_fluke()
+        return await self.execute(command, *args)
 
     def _session(self) -> _FlukeSession:
         if self._fluke_session is None:
             self._fluke_session = _FlukeSession()
         return self._fluke_session
 
-    async def _initialize_fluke(self) -> None:
-        """Myro's Fluke set-up at connect (protocol.md §4.1, Appendix A): camera registers, the three
-        brightness windows, IR power, the blob colour box; then read the orientation so SET_MOTORS
-        echoes are checked exactly. Nothing happens without a Fluke."""
-        link = self._require_link()
+    async def set_up_fluke(self) -> None:
+        """Myro's Fluke set-up (protocol.md §4.1, Appendix A): camera registers, the three brightness
+        windows, IR power, the blob colour box; then the orientation, so SET_MOTORS echoes are checked
+        exactly. Connect runs it; call it again to restore those defaults. Nothing without a Fluke."""
         self._fluke_session = _FlukeSession()
-        link.fluke_forward = None
         if not self.has_fluke:
             return
-        await self.set_camera_param(CAMERA_COMA, _COMA_DEFAULT)
-        await self.set_camera_param(CAMERA_COMB, _COMB_DEFAULT)
+        await self.set_camera_param(CAMERA_COMA, COMA_DEFAULT)
+        await self.set_camera_param(CAMERA_COMB, COMB_DEFAULT)
         for index, window in enumerate(BRIGHT_WINDOWS):
             await self.set_window(index, window)
-        await self.set_ir_power(_DONGLE_IR_DEFAULT)
-        await self.configure_blob(*_BLOB_DEFAULT)
+        await self.set_ir_power(DONGLE_IR_DEFAULT)
+        await self.configure_blob(*BLOB_DEFAULT)
         await self.get_forwardness()
 
     # -- sensors ------------------------------------------------------------------------------------
 
     async def get_battery(self) -> float:
-        """The battery voltage (GET_BATTERY raw / 20.9813)."""
+        """The battery voltage (GET_BATTERY raw / BATTERY_DIVISOR, the Fluke's A/D counts per volt)."""
         return await self._fluke(cmds.GET_BATTERY) / BATTERY_DIVISOR
 
     @overload
@@ -138,7 +134,7 @@ class FlukeMixin:
         if position is not None:
             sensor: Command[int] = _pick(position, _OBSTACLE)
             return await self._fluke(sensor)
-        self._fluke_link()
+        self._require_fluke()
         left, center, right = [await self._fluke(_OBSTACLE[p]) for p in _POSITIONS]
         return (left, center, right)
 
@@ -152,7 +148,7 @@ class FlukeMixin:
         if position is not None:
             window: int = _pick(position, _WINDOW_OF)
             return await self._fluke(cmds.GET_WINDOW_LIGHT, window)
-        self._fluke_link()
+        self._require_fluke()
         left, center, right = [await self._fluke(cmds.GET_WINDOW_LIGHT, i) for i in range(3)]
         return (left, center, right)
 
@@ -175,19 +171,18 @@ class FlukeMixin:
         v_low: int = 0,
         v_high: int = 255,
         *,
-        threshold: int = _BLOB_THRESHOLD,
+        threshold: int = BLOB_THRESHOLD,
     ) -> None:
         """The YUV colour box of get_blob() and GET_RLE (SET_RLE; Myro's configureBlob)."""
         bounds = (y_low, y_high, u_low, u_high, v_low, v_high)
-        names = ("y_low", "y_high", "u_low", "u_high", "v_low", "v_high")
-        for value, name in zip(bounds, names, strict=True):
+        for value, name in zip(bounds, RLE_FIELDS, strict=True):
             _byte(value, name)
-        await self._fluke(cmds.SET_RLE, _RLE_DELAY, _byte(threshold, "threshold"), *bounds)
+        await self._fluke(cmds.SET_RLE, RLE_DELAY, _byte(threshold, "threshold"), *bounds)
 
     async def set_window(self, index: int, window: Window) -> None:
         """Define camera window ``index`` (0-3); windows 0-2 are get_bright()'s."""
         _byte(index, "index", 3)
-        for value, name in zip(window.args(), _WINDOW_FIELDS, strict=True):
+        for value, name in zip(window.args(), WINDOW_FIELDS, strict=True):
             _byte(value, name)
         await self._fluke(cmds.SET_WINDOW, index, *window.args())
         self._session().windows[index] = window
@@ -195,7 +190,7 @@ class FlukeMixin:
     async def get_window(self, index: int) -> bytes:
         """The raw pixel bytes of window ``index``, as defined by set_window() on this connection."""
         _byte(index, "index", 3)
-        self._fluke_link()
+        self._require_fluke()
         window = self._session().windows.get(index)
         if window is None:
             raise ValueError(f"window {index} was not defined on this connection: call set_window() first")
@@ -233,15 +228,13 @@ class FlukeMixin:
     async def set_forwardness(self, direction: Forwardness) -> None:
         """Which end is the front: "fluke" (the Fluke mirrors SET_MOTORS) or "scribbler". Persisted."""
         flag = _pick(direction, {"fluke": 1, "scribbler": 0})
-        await self._fluke(cmds.SET_FORWARDNESS, flag)  # the link follows it for SET_MOTORS echoes
+        await self._fluke(cmds.SET_FORWARDNESS, flag)  # the link state follows it for SET_MOTORS echoes
 
     async def get_forwardness(self) -> Forwardness:
-        """Read the orientation from the Fluke's flash (page 0, offset 0; 0xDF = scribbler-forward)."""
-        link = self._fluke_link()
-        mark = await link.request(cmds.GET_SERIAL_MEM, 0, 0)
-        fluke_forward = mark != SCRIBBLER_FORWARD_MARK
-        link.fluke_forward = fluke_forward
-        return "fluke" if fluke_forward else "scribbler"
+        """Read the orientation from the Fluke's flash (page 0, offset 0; 0xDF = scribbler-forward). The
+        link state learns it from this reply, for checking SET_MOTORS echoes."""
+        mark = await self._fluke(cmds.GET_SERIAL_MEM, *ORIENTATION_ADDRESS)
+        return "fluke" if fluke_forward_from_mark(mark) else "scribbler"
 
     async def get_fluke_version(self) -> str:
         """The Fluke's firmware version from GET_VERSION, e.g. ``"2.9.1"``."""
@@ -280,7 +273,7 @@ class FlukeMixin:
         "gray" and "jpeg-gray": a gray JPEG (as Myro's "gray"). JPEG modes need Pillow to decode.
         ``reliable=False`` is Myro's "-fast": one frame, without waiting for the colours to settle.
         A picture holds this robot's wire until it has arrived (tens of KB); other robots are unaffected."""
-        self._fluke_link()
+        self._require_fluke()
         if mode == "color":
             return picture_from_vyuy(await self._fluke(cmds.GET_IMAGE))
         if mode == "jpeg":

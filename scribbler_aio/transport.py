@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import importlib.util
+import os
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -29,6 +30,7 @@ __all__ = [
     "is_candidate_port",
     "list_port_infos",
     "open_serial",
+    "read_size_of",
 ]
 
 P = TypeVar("P", bound=asyncio.Protocol)
@@ -124,9 +126,67 @@ async def open_serial(
 
         transport_cls = serial_asyncio.SerialTransport
     protocol = protocol_factory()
+    if _reads_plain_fd(instance):
+        transport_cls = _one_read_transport(transport_cls)
     transport = transport_cls(loop, protocol, instance)
     assert isinstance(transport, asyncio.Transport)
     return transport, protocol
+
+
+READ_SIZE = 4096  # bytes per read: a whole Fluke picture chunk, and far above any robot reply
+
+
+def read_size_of(transport: asyncio.BaseTransport) -> int | None:
+    """How many bytes one read of ``transport`` asks for, when known: a ``data_received`` shorter than
+    that means the kernel had nothing more waiting (the link releases a reply at once then)."""
+    size = getattr(transport, "scribbler_read_size", None)
+    if isinstance(size, int):
+        return size
+    if type(transport).__module__ == "asyncio.selector_events":  # asyncio's socket transports
+        max_size = getattr(transport, "max_size", None)
+        return max_size if isinstance(max_size, int) else None
+    return None
+
+
+def _reads_plain_fd(instance: serial.SerialBase) -> bool:
+    """A POSIX serial port or pty (not a URL handler, not Windows): readable with one ``os.read``."""
+    return sys.platform != "win32" and type(instance).__module__ == "serial.serialposix"
+
+
+_ONE_READ: dict[type[Any], type[Any]] = {}
+
+
+def _one_read_transport(base: type[Any]) -> type[Any]:
+    """The backend's SerialTransport, reading with one ``os.read`` per readable event.
+
+    pyserial's ``read()`` costs a ``select()`` and a Python-level loop per call on top of the read; on a
+    non-blocking POSIX descriptor that is known readable, one ``os.read`` gives the same bytes. End of
+    file and errors close the transport as pyserial's read would (a ``SerialException``).
+    """
+    cls = _ONE_READ.get(base)
+    if cls is not None:
+        return cls
+
+    class OneReadTransport(base):  # type: ignore[misc]
+        scribbler_read_size = READ_SIZE
+
+        def _read_ready(self) -> None:
+            try:
+                data = os.read(self._serial.fd, READ_SIZE)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError as exc:
+                self._close(exc=serial.SerialException(f"read failed: {exc}"))
+                return
+            if data:
+                self._protocol.data_received(data)
+            else:
+                self._close(
+                    exc=serial.SerialException("device reports readiness to read but returned no data")
+                )
+
+    _ONE_READ[base] = OneReadTransport
+    return OneReadTransport
 
 
 @dataclass(frozen=True, slots=True)

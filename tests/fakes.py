@@ -17,8 +17,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from scribbler_aio.protocol import (
-    BROADCAST_MAGIC,
-    BROADCAST_SIZE,
     PACKET_SIZE,
     BinarySensors,
     Command,
@@ -26,6 +24,7 @@ from scribbler_aio.protocol import (
     by_opcode,
     codecs,
 )
+from scribbler_aio.protocol.wire import BROADCAST_NAME_SIZE, broadcast_frame, fluke_rewrite_motors
 
 __all__ = [
     "INFO_TEXT",
@@ -45,16 +44,13 @@ ROBOT_NAME = b"Scribby\0\0"  # the 9 name bytes of a broadcast
 
 
 def broadcast(name: bytes = ROBOT_NAME) -> bytes:
-    """``IPRE`` + 9 name bytes + NUL (protocol.md §4.3)."""
-    frame = BROADCAST_MAGIC + name + b"\0"
-    assert len(frame) == BROADCAST_SIZE, "a broadcast carries exactly 9 name bytes"
-    return frame
+    """``IPRE`` + 9 name bytes + NUL (protocol.md §4.3), built by the one definition in protocol/wire.py."""
+    assert len(name) == BROADCAST_NAME_SIZE, "a broadcast carries exactly 9 name bytes"
+    return broadcast_frame(name)
 
 
-def fluke_rewrite(packet: bytes) -> bytes:
-    """What a fluke-forward Fluke forwards for SET_MOTORS: ``cmd, 200 - left, 200 - right``, i.e. the
-    two speeds mirrored and swapped (protocol.md §2.3). The robot echoes what it received."""
-    return bytes([packet[0], (200 - packet[2]) & 0xFF, (200 - packet[1]) & 0xFF]) + packet[3:]
+# What a fluke-forward Fluke forwards for SET_MOTORS (protocol.md §2.3); the robot echoes what it received.
+fluke_rewrite = fluke_rewrite_motors
 
 
 def reply_value(command: Command[Any], received: bytes) -> Any:
@@ -334,6 +330,12 @@ class FakeRobot:
             self._babble = self._loop.call_at(due, tick)
 
         tick()
+
+    def hush(self) -> None:
+        """Stop babbling (the noise on the line ends)."""
+        if self._babble is not None:
+            self._babble.cancel()
+            self._babble = None
 
     def release(self, index: int = -1, delay: float = 0.0) -> None:
         """Let a held answer (the last one by default) send the rest, ``delay`` seconds from now."""

@@ -16,16 +16,18 @@ from typing import Any, Protocol, cast
 
 import pytest
 
-from scribbler_aio.emulator import Emulator, EmulatorConfig, emulated_port
+from scribbler_aio.emulator import Emulator, EmulatorConfig, Fault, FaultKind, FaultPlan, emulated_port
 from scribbler_aio.emulator.endpoints import parse_tcp_address
+from scribbler_aio.emulator.faults import RECOVERABLE
 from scribbler_aio.emulator.handlers import robot_handlers
 from scribbler_aio.emulator.state import RobotState
 from scribbler_aio.protocol import commands as C
-from scribbler_aio.protocol.codecs import BROADCAST_MAGIC, BROADCAST_SIZE, SENSOR_BLOCK, U16, Param
+from scribbler_aio.protocol.codecs import SENSOR_BLOCK, U16, Param
 from scribbler_aio.protocol.commands import Command, Opcode, Target, by_opcode
 from scribbler_aio.protocol.models import SensorReading
 from scribbler_aio.protocol.parser import Expectation, Reply, ReplyParser
 from scribbler_aio.protocol.shapes import Fixed
+from scribbler_aio.protocol.wire import BROADCAST_MAGIC, BROADCAST_SIZE, broadcast_frame
 
 REPO = Path(__file__).resolve().parents[1]
 SEED_BLOCK = bytes.fromhex("01 01 07 3e 12 92 3b a9 00 00 00")  # the seed's sensor block
@@ -165,7 +167,7 @@ def sample_args(cmd: Command[Any]) -> list[int | bytes]:
 
 
 def broadcast(name: bytes = b"Scribby  ") -> bytes:
-    return BROADCAST_MAGIC + name[:9] + b"\x00"
+    return broadcast_frame(name)
 
 
 # -- replies ---------------------------------------------------------------------------------------------
@@ -543,6 +545,53 @@ async def test_fluke_dispatches_its_own_commands_at_index_zero_only() -> None:
         assert await client.read(20) == packet + SEED_BLOCK
         assert emu.state.data[0] == code
         assert emu.received == [bytes([code, 5]), packet]
+
+
+# -- line faults -----------------------------------------------------------------------------------------
+
+
+STALLED = [("scribbler", False), ("scribbler2", False), ("scribbler", True)]
+
+
+@pytest.mark.parametrize(("model", "fluke"), STALLED, ids=["s1", "s2", "fluke"])
+async def test_a_stall_swallows_everything_for_its_delay_then_the_line_talks_again(
+    model: str, fluke: bool
+) -> None:
+    stall = 0.4
+    async with robot(robot=model, fluke=fluke) as (emu, client):
+        loop = asyncio.get_running_loop()
+        if fluke:  # open the Fluke's relay first, so that a swallowed reply is the stall's doing
+            assert await exchange(client, C.GET_ALL.encode(), 20) == SEED_BLOCK
+        emu.faults.once(Fault(FaultKind.STALL, delay=stall))
+        start = loop.time()
+        client.write(C.GET_ALL.encode())
+        assert await client.silent_for(0.15)  # not even a Scribbler 1's hardware echo
+        # the robot still hears the host and acts; only what it sends back is lost
+        client.write(C.SET_MOTORS.encode(180, 30))
+        await wait_until(lambda: emu.state.motors != (100, 100))
+        assert emu.state.motors == ((20, 170) if fluke else (30, 180))  # a fluke-forward Fluke rewrites
+        if fluke:
+            client.write(C.GET_BATTERY.encode())  # the Fluke's own replies are swallowed too
+        assert loop.time() - start < stall  # all of that happened inside the stall
+        assert await client.silent_for(start + stall + 0.1 - loop.time())
+        # over by itself (no clear()), and nothing held back comes out late: the next reply is its own
+        assert not emu.faults.swallowing
+        assert await client.silent_for(0.05)
+        assert await exchange(client, C.GET_ALL.encode(), 20) == SEED_BLOCK
+        assert await client.silent_for(0.05)
+        assert [fault.kind for _, fault in emu.faults.injected] == [FaultKind.STALL]
+
+
+def test_a_stall_is_not_in_the_soak_mix_and_clear_ends_it() -> None:
+    plan = FaultPlan()
+    assert FaultKind.STALL not in RECOVERABLE
+    plan.once(Fault(FaultKind.STALL, delay=60.0))
+    assert not plan.swallowing
+    assert plan.draw() is not None
+    assert plan.swallowing
+    assert not plan.silent  # a stall is not the permanent SILENT
+    plan.clear()
+    assert not plan.swallowing
 
 
 # -- transports and lifecycle ----------------------------------------------------------------------------

@@ -20,10 +20,23 @@ from scribbler_aio import FlukeRequiredError, ProtocolError, Robot, SensorReadin
 from scribbler_aio.emulator import Emulator, EmulatorConfig
 from scribbler_aio.emulator.camera import ColourBox
 from scribbler_aio.emulator.fluke_state import FlukeState
-from scribbler_aio.fluke import BRIGHT_WINDOWS, Window
 from scribbler_aio.protocol import commands as C
 from scribbler_aio.protocol.commands import Command, Target
-from scribbler_aio.protocol.models import JpegScan
+from scribbler_aio.protocol.fluke_facts import (
+    BATTERY_DIVISOR,
+    BLOB_DEFAULT,
+    BRIGHT_WINDOWS,
+    CAMERA_BOOT,
+    CAMERA_COMA,
+    CAMERA_COMB,
+    COMA_DEFAULT,
+    COMA_WHITE_BALANCE,
+    COMB_DEFAULT,
+    DONGLE_IR_DEFAULT,
+    ORIENTATION_ADDRESS,
+    SCRIBBLER_FORWARD_MARK,
+)
+from scribbler_aio.protocol.models import JpegScan, Window
 
 from .conftest import FAST
 
@@ -79,7 +92,7 @@ def vectors(state: FlukeState) -> list[tuple[Command[Any], tuple[Any, ...], str,
         (C.GET_BATTERY, (), "59", 157),
         (C.GET_SERIAL_MEM, (1, 258), "5a 00 01 01 02", 0xFF),
         (C.GET_SCRIB_PROGRAM, (0x0102,), "5b 01 02", frame[0x0102]),
-        (C.GET_CAM_PARAM, (0x12,), "5c 12", 0x14),
+        (C.GET_CAM_PARAM, (CAMERA_COMA,), "5c 12", CAMERA_BOOT[CAMERA_COMA]),
         (C.GET_BLOB_WINDOW, (2,), "5e 02", state.blob_in(state.window(2))),
         (C.GET_BLOB, (), "5f", (4096, 175, 63)),
         (C.SET_DONGLE_LED_ON, (), "74", None),
@@ -152,10 +165,10 @@ async def test_connect_sends_myros_fluke_set_up() -> None:
         start = sent.index(INIT_SEQUENCE[0])
         assert sent[start : start + len(INIT_SEQUENCE)] == INIT_SEQUENCE
         assert emu.received[start - 1][0] == C.Opcode.GET_INFO  # right after GET_INFO, as Myro
-        assert state.camera == {0x12: 0x14, 0x13: 0xA3}
+        assert state.camera == {CAMERA_COMA: COMA_DEFAULT, CAMERA_COMB: COMB_DEFAULT}
         assert [state.windows[i] for i in range(3)] == [Window(*w.args()) for w in BRIGHT_WINDOWS]
-        assert state.ir_power == 135
-        assert state.colour_box == ColourBox(0, 255, 51, 136, 190, 255)
+        assert state.ir_power == DONGLE_IR_DEFAULT
+        assert state.colour_box == ColourBox(*BLOB_DEFAULT)
         assert robot.has_fluke
 
 
@@ -168,7 +181,7 @@ async def test_no_fluke_set_up_without_a_fluke() -> None:
 async def test_sensors_battery_and_version() -> None:
     async with fluke_robot() as (robot, _emu, state):
         state.battery = 150
-        assert await robot.get_battery() == pytest.approx(150 / 20.9813)
+        assert await robot.get_battery() == pytest.approx(150 / BATTERY_DIVISOR)
         state.obstacle = (1, 2, 3)
         assert await robot.get_obstacle() == (1, 2, 3)
         assert [await robot.get_obstacle(p) for p in ("left", "center", "right")] == [1, 2, 3]
@@ -217,12 +230,12 @@ async def test_lights_ir_camera_settings() -> None:
         await robot.set_white_balance(False)
         await synced(robot)
         assert not state.white_balance
-        assert await robot.get_camera_param(0x12) == 0x10
+        assert await robot.get_camera_param(CAMERA_COMA) == CAMERA_BOOT[CAMERA_COMA] & ~COMA_WHITE_BALANCE
         await robot.set_white_balance(True)
         await synced(robot)
         assert state.white_balance
-        await robot.set_camera_param(0x13, 0x01)
-        assert await robot.get_camera_param(0x13) == 0x01
+        await robot.set_camera_param(CAMERA_COMB, 0x01)
+        assert await robot.get_camera_param(CAMERA_COMB) == 0x01
         await robot.set_window(3, Window(0, 0, 7, 1, 2, 1))
         assert (
             await robot.get_window(3)
@@ -240,14 +253,15 @@ async def test_lights_ir_camera_settings() -> None:
         await robot.send_ir_message(b"go")
         await synced(robot)
         assert (state.ir_emitters, state.ir_sent) == (0b101, [b"go"])
+        await robot.set_up_fluke()  # a fresh Fluke session: window 3 is not defined on it
+        await synced(robot)
         before = list(emu.received)
         with pytest.raises(ValueError):
             await robot.set_ir_power(256)
         with pytest.raises(ValueError):
             await robot.set_led_back("bright")  # type: ignore[arg-type]
-        robot._session().windows.pop(2, None)  # as if window 2 had never been defined on this connection
         with pytest.raises(ValueError, match="set_window"):
-            await robot.get_window(2)
+            await robot.get_window(3)
         assert emu.received == before  # bad arguments: nothing written
 
 
@@ -255,7 +269,8 @@ async def test_a_no_reply_fluke_command_completes_without_waiting() -> None:
     """NoReply Fluke commands complete as soon as they are written: the link does not wait for bytes
     that never come (a wait would end in CommandTimeoutError)."""
     async with fluke_robot() as (robot, _emu, state):
-        link = robot._require_link()
+        link = robot.link
+        assert link is not None
         bytes_in = link.stats.bytes_in
         completed = link.stats.completed
         for _ in range(5):
@@ -269,15 +284,16 @@ async def test_a_no_reply_fluke_command_completes_without_waiting() -> None:
 
 async def test_forwardness_drives_the_rewrite_and_the_echo_check() -> None:
     async with fluke_robot() as (robot, emu, state):
-        link = robot._require_link()
+        link = robot.link
+        assert link is not None
         assert await robot.get_forwardness() == "fluke"  # a fresh Fluke
-        assert link.fluke_forward is True
+        assert link.state.fluke_forward is True
         await robot.motors(0.5, 0.0)  # [109, 100, 150] rewritten to [109, 50, 100]
         assert emu.state.motors == (100, 50)
         await robot.set_forwardness("scribbler")
-        assert link.fluke_forward is False
+        assert link.state.fluke_forward is False
         await synced(robot)
-        assert state.memory(0, 0) == 0xDF
+        assert state.memory(*ORIENTATION_ADDRESS) == SCRIBBLER_FORWARD_MARK
         assert await robot.get_forwardness() == "scribbler"
         await robot.motors(0.5, 0.0)
         assert emu.state.motors == (150, 100)  # exactly as sent
@@ -306,7 +322,8 @@ async def test_set_motors_echo_is_exact_for_the_orientation(client_thinks_fluke_
 
 async def test_scribbler_forward_fluke_at_connect() -> None:
     async with fluke_robot(fluke_forward=False) as (robot, emu, _):
-        assert robot._require_link().fluke_forward is False
+        assert robot.link is not None
+        assert robot.link.state.fluke_forward is False
         assert await robot.get_forwardness() == "scribbler"
         await robot.motors(0.25, 1.0)
         assert emu.received[-1][:3] == bytes([109, 200, 125])  # [109, right, left], not rewritten
@@ -323,8 +340,8 @@ FLUKE_CALLS: list[tuple[str, tuple[Any, ...]]] = [
     ("set_led_front", (True,)),
     ("set_led_back", (0.5,)),
     ("set_white_balance", (True,)),
-    ("get_camera_param", (0x12,)),
-    ("set_camera_param", (0x12, 0x14)),
+    ("get_camera_param", (CAMERA_COMA,)),
+    ("set_camera_param", (CAMERA_COMA, COMA_DEFAULT)),
     ("set_forwardness", ("fluke",)),
     ("get_forwardness", ()),
     ("get_fluke_version", ()),
@@ -363,7 +380,7 @@ def _expect(emu: Emulator, state: FlukeState, i: int) -> tuple[Callable[[Robot],
     if which == 0:
         return (lambda r: r.get_light("left")), sensors.light[0]
     if which == 1:
-        return (lambda r: r.get_battery()), state.battery / 20.9813
+        return (lambda r: r.get_battery()), state.battery / BATTERY_DIVISOR
     if which == 2:
         return (lambda r: r.get_name()), "Scribby"
     if which == 3:
@@ -379,7 +396,7 @@ def _expect(emu: Emulator, state: FlukeState, i: int) -> tuple[Callable[[Robot],
     if which == 8:
         return (lambda r: r.set_led_front(bool(i % 2))), None
     if which == 9:
-        return (lambda r: r.get_camera_param(0x13)), 0xA3
+        return (lambda r: r.get_camera_param(CAMERA_COMB)), COMB_DEFAULT
     if which == 10:
         return (lambda r: r.get_ir()), sensors.ir
     return (lambda r: r.get_fluke_version()), "2.9.1"
@@ -439,7 +456,7 @@ async def test_a_picture_holds_its_robots_wire_while_another_robot_keeps_answeri
             await b.get_all()
             during += 1
         result = await picture
-        assert await behind == pytest.approx(emu_a.fluke.state.battery / 20.9813)
+        assert await behind == pytest.approx(emu_a.fluke.state.battery / BATTERY_DIVISOR)
         assert order == ["picture", "battery"]
         assert (result.width, result.height, len(result.to_rgb())) == (256, 192, 256 * 192 * 3)
         assert during > 0

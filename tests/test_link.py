@@ -30,7 +30,7 @@ from scribbler_aio.errors import (
 )
 from scribbler_aio.link import Link, Priority
 from scribbler_aio.options import RobotOptions
-from scribbler_aio.protocol import COMMANDS, Broadcast, Command, ParserState, SensorReading, Target
+from scribbler_aio.protocol import COMMANDS, Broadcast, Command, SensorReading, Target
 from scribbler_aio.protocol import commands as cmds
 from scribbler_aio.protocol.codecs import ArgValue
 
@@ -147,9 +147,8 @@ async def bounded(awaitable: Awaitable[T], timeout: float = BOUND) -> T:
 def assert_idle(link: Link) -> None:
     """Between exchanges: nothing queued or in flight, the parser expects nothing and holds nothing."""
     assert link.pending == 0
-    parser = link._parser
-    assert parser.state is ParserState.IDLE
-    assert parser.buffered == 0
+    assert link.state.parser_idle
+    assert not link.state.busy
 
 
 def received_before(fake: FakeTransport, packet: bytes) -> bytes:
@@ -523,9 +522,9 @@ async def test_broadcast_before_the_echo_while_connecting_is_tolerated(
     # at connect a broadcasting robot may finish a broadcast before it echoes our first packet
     # (protocol.md §9 quirk 6); GET_IR_ALL's opcode is "I", the first byte of a broadcast too
     link, robot = rig.link, rig.robot
-    link.quiet_expected = True
     robot.answer_next(Answer(prefix=broadcast(), bytewise=bytewise))
-    assert await bounded(link.request(command)) == reply_value(command, command.encode())
+    reply = await bounded(link.request(command, broadcasts_expected=True))
+    assert reply == reply_value(command, command.encode())
     stats = link.stats
     assert (stats.broadcasts, stats.protocol_errors, stats.resyncs, stats.garbage_bytes) == (1, 0, 0, 0)
     assert rig.fake.written == [command.encode()]
@@ -572,7 +571,7 @@ async def test_drain_discards_a_stale_partial_broadcast(rig: Rig) -> None:
 @pytest.mark.parametrize("command", [cmds.GET_ALL, cmds.GET_NAME1, cmds.GET_INFO], ids=lambda c: c.name)
 async def test_echo_mode_trailer_is_read_and_checked(rig: Rig, command: Command[Any]) -> None:
     link, robot = rig.link, rig.robot
-    link.echo_mode = True
+    link.state.assume(echo_mode=True)
     robot.echo_mode = True
     robot.answer_next(Answer(bytewise=True))
     assert await bounded(link.request(command)) == reply_value(command, command.encode())
@@ -583,7 +582,7 @@ async def test_echo_mode_trailer_is_read_and_checked(rig: Rig, command: Command[
 
 async def test_wrong_echo_mode_trailer_is_a_protocol_error(rig: Rig) -> None:
     link, robot = rig.link, rig.robot
-    link.echo_mode = True
+    link.state.assume(echo_mode=True)
     robot.echo_mode = True
     robot.answer_next(Answer(trailer=b"\xee"))
     first = link.submit(cmds.GET_LIGHT_ALL)
@@ -601,13 +600,13 @@ async def test_set_echo_mode_switches_the_trailer_from_its_own_reply_on(rig: Rig
     assert await bounded(link.request(cmds.SET_ECHO_MODE, 1)) == reply_value(
         cmds.SET_ECHO_MODE, cmds.SET_ECHO_MODE.encode(1)
     )
-    assert link.echo_mode is True
+    assert link.state.echo_mode is True
     assert robot.echo_mode is True
     await check_next_command(rig)
     assert await bounded(link.request(cmds.SET_ECHO_MODE, 0)) == reply_value(
         cmds.SET_ECHO_MODE, cmds.SET_ECHO_MODE.encode(0)
     )
-    assert link.echo_mode is False
+    assert link.state.echo_mode is False
     await check_next_command(rig)
     # a trailer read as the next reply's start, or left over, would show up here
     assert (link.stats.garbage_bytes, link.stats.protocol_errors, link.stats.resyncs) == (0, 0, 0)
@@ -615,7 +614,7 @@ async def test_set_echo_mode_switches_the_trailer_from_its_own_reply_on(rig: Rig
 
 async def test_fluke_rewritten_set_motors_echo_is_accepted_via_a_fluke(rig: Rig) -> None:
     link, robot = rig.link, rig.robot
-    link.via_fluke = True
+    link.state.assume(via_fluke=True)
     robot.fluke_forward = True
     packet = cmds.SET_MOTORS.encode(200, 150)
     assert fluke_rewrite(packet) != packet
@@ -803,8 +802,10 @@ async def test_bad_arguments_raise_value_error_before_anything_is_written(
 # -- giving up ------------------------------------------------------------------------------------
 
 
-async def test_silent_line_during_the_resync_probe_declares_the_link_lost(fast_rig: Rig) -> None:
-    """One probe at most: if the probe goes unanswered too, the link is dead (not probing forever)."""
+async def test_silent_line_during_the_resync_probe_leaves_the_link_open_out_of_sync(fast_rig: Rig) -> None:
+    """One probe at most: if the probe goes unanswered too, the robot is silent. Silence alone never
+    ends a link whose port is open: the link stays connected and out of sync, what was queued fails
+    with CommandTimeoutError unsent, and once the robot answers again the next command works."""
     rig = fast_rig
     link, fake, robot = rig.link, rig.fake, rig.robot
     robot.default = Answer(drop=True)  # the robot is gone silent
@@ -813,13 +814,26 @@ async def test_silent_line_during_the_resync_probe_declares_the_link_lost(fast_r
     with pytest.raises(CommandTimeoutError):
         await bounded(first)
     # reply deadline + probe deadline, plus slack: a link probing forever fails here
-    with pytest.raises(ConnectionLostError):
+    with pytest.raises(CommandTimeoutError, match="GET_IR_ALL was not sent"):
         await bounded(queued, 4 * FAST.reply_timeout + FAST.resync_max)
-    assert not link.is_connected
+    assert link.is_connected
+    assert not link.in_sync
     assert fake.written == [cmds.GET_LIGHT_ALL.encode(), PROBE]
     assert link.stats.resyncs == 1
-    assert len(rig.lost) == 1
-    assert fake.aborted
+    assert rig.lost == []
+    assert not fake.aborted
+    # still silent: the next command resyncs first (one probe), and fails unsent within its bound
+    with pytest.raises(CommandTimeoutError, match="GET_STALL was not sent"):
+        await bounded(link.request(cmds.GET_STALL), 3 * FAST.reply_timeout + FAST.resync_max)
+    assert fake.written == [cmds.GET_LIGHT_ALL.encode(), PROBE, PROBE]
+    # the robot answers again: the next command resyncs (probe), then is sent and answered
+    robot.default = Answer()
+    reply = await bounded(link.request(cmds.GET_IR_ALL))
+    assert reply == reply_value(cmds.GET_IR_ALL, cmds.GET_IR_ALL.encode())
+    assert fake.written[-2:] == [PROBE, cmds.GET_IR_ALL.encode()]
+    assert link.in_sync
+    await check_next_command(rig)
+    assert rig.lost == []
 
 
 async def test_wrong_echo_to_the_resync_probe_drains_once_more_without_a_second_probe(fast_rig: Rig) -> None:
@@ -838,7 +852,7 @@ async def test_wrong_echo_to_the_resync_probe_drains_once_more_without_a_second_
     assert_idle(link)
 
 
-async def test_line_that_never_goes_quiet_declares_the_link_lost(fast_rig: Rig) -> None:
+async def test_line_that_never_goes_quiet_fails_commands_unsent_until_it_does(fast_rig: Rig) -> None:
     rig = fast_rig
     link, fake, robot = rig.link, rig.fake, rig.robot
     robot.answer_next(Answer(drop=True))
@@ -848,12 +862,18 @@ async def test_line_that_never_goes_quiet_declares_the_link_lost(fast_rig: Rig) 
     robot.babble(b"\x00\xff", FAST.quiet_period / 4)  # noise, several times per quiet period
     with pytest.raises(ProtocolError):  # noise where the echo should be
         await bounded(first)
-    with pytest.raises(ConnectionLostError):
+    with pytest.raises(ProtocolError, match="did not go quiet"):
         await bounded(queued, FAST.reply_timeout + FAST.resync_max + BOUND)
     assert fake.written == [cmds.GET_LIGHT_ALL.encode()]  # nothing written into the noise
-    assert not link.is_connected
-    assert fake.aborted
-    assert len(rig.lost) == 1
+    assert link.is_connected  # the port is open: not lost
+    assert not link.in_sync
+    assert not fake.aborted
+    assert rig.lost == []
+    robot.hush()
+    reply = await bounded(link.request(cmds.GET_IR_ALL))
+    assert reply == reply_value(cmds.GET_IR_ALL, cmds.GET_IR_ALL.encode())
+    assert fake.written[-2:] == [PROBE, cmds.GET_IR_ALL.encode()]
+    await check_next_command(rig)
 
 
 async def test_failing_sensor_listener_does_not_leave_the_caller_hanging(make_rig: RigFactory) -> None:

@@ -165,13 +165,22 @@ async def test_a_silent_link_is_detected_by_the_keepalive() -> None:
             await bot.get_all()
 
 
-async def test_a_silent_link_without_keepalive_fails_the_command_then_the_link() -> None:
+async def test_a_silent_link_without_keepalive_times_out_and_comes_back_when_it_talks() -> None:
     async with rig() as (bot, emu):
+        lost: list[object] = []
+        bot.subscribe(lambda e: lost.append(e) if isinstance(e, ConnectionLost) else None)
         emu.faults.once(Fault(FaultKind.SILENT))
         with pytest.raises(CommandTimeoutError):
             await bot.get_all()
-        with pytest.raises(ConnectionLostError):
-            await bot.get_all()  # the resync probe got no answer: the link is declared lost
+        with pytest.raises(CommandTimeoutError):
+            await bot.get_all()  # resynced first, still no answer: not sent, the link stays open
+        assert bot.is_connected
+        assert bot.link is not None
+        assert not bot.link.in_sync
+        emu.faults.clear()  # the line talks again
+        assert await bot.get_all() == SENSORS
+        assert bot.link.in_sync
+        assert lost == []
 
 
 async def test_reconnect_brings_the_same_robot_back_reinitialised() -> None:
@@ -190,7 +199,8 @@ async def test_reconnect_brings_the_same_robot_back_reinitialised() -> None:
         assert await bot.get_all() == SENSORS  # the same Robot object works again
         assert bot.name == "Scribby"
         # the counters add up over both links: the lost link's exchanges are still counted
-        assert bot.stats.exchanges > bot._require_link().stats.exchanges
+        assert bot.link is not None
+        assert bot.stats.exchanges > bot.link.stats.exchanges
 
 
 async def test_reconnect_gives_up_after_its_attempts() -> None:

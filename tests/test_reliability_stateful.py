@@ -135,9 +135,9 @@ class RobotUnderFaults(RuleBasedStateMachine):
         robot = self.robot
         if robot is None:
             return
-        link = robot._link
+        link = robot.link
         assert link is not None
-        assert link._parser.buffered <= 300  # the largest reply shape (a GET_INFO line) bounds it
+        assert link.state.buffered <= 300  # the largest reply shape (a GET_INFO line) bounds it
         assert robot.is_connected or robot.is_reconnecting
 
     def teardown(self) -> None:

@@ -4,12 +4,16 @@ Each exchange (one robot packet and its answer) may carry at most one :class:`Fa
 scheduled (``plan.once(Fault(FaultKind.DROP_REPLY), after=2)``: the third exchange from now) or drawn at
 random with a rate and a seed (``plan.randomly(rate=0.01, seed=1)``). What was injected is logged in
 ``plan.injected`` so a test or the soak benchmark knows which exchanges were faulted.
+
+SILENT and STALL act on the line rather than on one answer: while :attr:`FaultPlan.swallowing`, every
+host-bound byte is dropped (the robot still hears the host and keeps working).
 """
 
 from __future__ import annotations
 
 import enum
 import random
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -27,6 +31,9 @@ class FaultKind(enum.Enum):
     BROADCAST = "broadcast"  # a spurious IPRE broadcast after the reply, as if the robot rebooted
     HANG_UP = "hang-up"  # the port closes before this exchange is answered
     SILENT = "silent"  # from this exchange on nothing comes back, the port stays open
+    # the link stalls for ``delay`` seconds: nothing reaches the host in that time (as SILENT), then it
+    # talks again by itself (a Bluetooth link that stalls, then recovers, while the port stays open)
+    STALL = "stall"
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,7 +41,7 @@ class Fault:
     kind: FaultKind
     garbage: bytes = b"\x13\x37\xc5"
     cut_after: int = 4
-    delay: float = 3.0
+    delay: float = 3.0  # DELAY_REPLY: how late the reply data comes; STALL: how long the line stalls
 
 
 # what the soak benchmark mixes: everything that leaves the link usable
@@ -62,6 +69,12 @@ class FaultPlan:
         self._delay = 3.0
         self.injected: list[tuple[int, Fault]] = []
         self.silent = False
+        self._stall_end = 0.0  # time.monotonic() at which a STALL ends
+
+    @property
+    def swallowing(self) -> bool:
+        """Whether host-bound bytes are dropped now: the line went silent, or is stalled."""
+        return self.silent or time.monotonic() < self._stall_end
 
     @property
     def exchanges(self) -> int:
@@ -84,10 +97,11 @@ class FaultPlan:
         self._delay = delay
 
     def clear(self) -> None:
-        """No more faults (scheduled or random); a silent line talks again."""
+        """No more faults (scheduled or random); a silent or stalled line talks again."""
         self._scheduled.clear()
         self._rate = 0.0
         self.silent = False
+        self._stall_end = 0.0
 
     def draw(self) -> Fault | None:
         index = self._exchange
@@ -105,4 +119,6 @@ class FaultPlan:
             self.injected.append((index, fault))
             if fault.kind is FaultKind.SILENT:
                 self.silent = True
+            elif fault.kind is FaultKind.STALL:
+                self._stall_end = max(self._stall_end, time.monotonic() + fault.delay)
         return fault

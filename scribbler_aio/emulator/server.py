@@ -88,8 +88,8 @@ class Emulator:
     # -- the wire --------------------------------------------------------------------------------------
 
     def send_to_host(self, data: bytes, *, fluke_reply: bool = False) -> None:
-        """Every host-bound byte, robot's or Fluke's, passes here (a silent fault swallows it)."""
-        if self.faults.silent:
+        """Every host-bound byte, robot's or Fluke's, passes here (a silent or stalled line swallows it)."""
+        if self.faults.swallowing:
             return
         (self._fluke_outbound if fluke_reply else self._outbound).send(data)
 

@@ -1,4 +1,4 @@
-"""Sans-I/O core of scribbler_aio: the command table, codecs and the reply parser.
+"""Sans-I/O core of scribbler_aio: the command table, codecs, the reply parser and the link state.
 
 Pure: bytes in, events out. Nothing here imports asyncio or touches a clock, so it can be driven by any
 I/O layer (or a test) and fuzzed deterministically.
@@ -7,8 +7,9 @@ I/O layer (or a test) and fuzzed deterministically.
 from __future__ import annotations
 
 from . import commands
-from .codecs import BROADCAST_MAGIC, BROADCAST_SIZE, Param, ReplyCodec
+from .codecs import Param, ReplyCodec
 from .commands import COMMANDS, PACKET_SIZE, Command, Opcode, Target, by_name, by_opcode
+from .link_state import Begun, Completed, Failed, Held, LinkEvent, LinkState, ResetHeard, StrayBytes
 from .models import Announcement, BinarySensors, Model, RobotInfo, SensorReading
 from .parser import (
     Broadcast,
@@ -22,6 +23,7 @@ from .parser import (
     broadcast_name,
 )
 from .shapes import Fixed, Line, NoReply, ReplyShape
+from .wire import BROADCAST_MAGIC, BROADCAST_SIZE, broadcast_frame, fluke_rewrite_motors
 
 __all__ = [
     "BROADCAST_MAGIC",
@@ -50,8 +52,18 @@ __all__ = [
     "RobotInfo",
     "SensorReading",
     "Target",
+    "Begun",
+    "Completed",
+    "Failed",
+    "Held",
+    "LinkEvent",
+    "LinkState",
+    "ResetHeard",
+    "StrayBytes",
+    "broadcast_frame",
     "broadcast_name",
     "by_name",
     "by_opcode",
     "commands",
+    "fluke_rewrite_motors",
 ]

@@ -39,8 +39,10 @@ from .codecs import (
     RawBytes,
     ReplyCodec,
 )
+from .fluke_facts import BATTERY_DIVISOR
 from .models import Window
 from .shapes import Fixed
+from .wire import fluke_rewrite_motors
 
 __all__ = [
     "COMMANDS",
@@ -280,13 +282,18 @@ class Command(Generic[T]):
         if not self.echoed or self.target is not Target.ROBOT:
             return ()
         if via_fluke and self.fluke_rewrites_echo and fluke_forward is not False:
-            # the robot echoes what it received: [109, 200 - left, 200 - right] (left/right swapped)
-            rewritten = bytes([packet[0], (200 - packet[2]) & 0xFF, (200 - packet[1]) & 0xFF]) + packet[3:]
+            rewritten = fluke_rewrite_motors(packet)  # the robot echoes what it received
             if fluke_forward:
                 return (rewritten,)
             if rewritten != packet:
                 return (packet, rewritten)
         return (packet,)
+
+    def device_time(self, args: tuple[ArgValue, ...]) -> float:
+        """How long the device itself takes before its reply can start, for these arguments."""
+        if self.reply_delay is _no_delay:
+            return 0.0
+        return self.reply_delay(self.args_by_name(args))
 
     def args_by_name(self, args: tuple[ArgValue, ...]) -> dict[str, ArgValue]:
         return {p.name: v for p, v in zip(self.params, args, strict=True)}
@@ -446,7 +453,9 @@ GET_WINDOW_LIGHT: Command[int] = _fluke(
     "GET_WINDOW_LIGHT", U24, "brightness: sum of a window's pixel bytes", _WINDOW,
     reply_delay=_transfer(0),
 )  # fmt: skip
-GET_BATTERY: Command[int] = _fluke("GET_BATTERY", U16, "battery A/D reading (volts = raw / 20.9813)")
+GET_BATTERY: Command[int] = _fluke(
+    "GET_BATTERY", U16, f"battery A/D reading (volts = raw / {BATTERY_DIVISOR})"
+)
 GET_SERIAL_MEM: Command[int] = _fluke("GET_SERIAL_MEM", U8, "one byte of the Fluke's flash", _PAGE, _OFFSET)
 GET_SCRIB_PROGRAM: Command[int] = _fluke(
     "GET_SCRIB_PROGRAM", U8, "one byte of the robot-program buffer", Param("address", 2)

@@ -1,0 +1,75 @@
+"""Small pieces of the link: its counters, a request, priorities, the port-prefixed logger."""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import enum
+import logging
+from dataclasses import dataclass
+from typing import Any, Generic, TypeVar
+
+from .errors import ScribblerError
+from .protocol.codecs import ArgValue
+from .protocol.commands import Command
+
+__all__ = ["TRACE", "LinkStats", "PortLogger", "Priority", "Request", "with_port"]
+
+TRACE = 5
+logging.addLevelName(TRACE, "TRACE")
+
+T = TypeVar("T")
+
+
+class Priority(enum.IntEnum):
+    URGENT = 0  # stop: overtakes everything still queued
+    NORMAL = 1
+    BACKGROUND = 2  # keepalive
+
+
+@dataclass(slots=True)
+class LinkStats:
+    """Counters of one link, for the demo, the benchmarks and diagnostics."""
+
+    exchanges: int = 0  # commands written to the wire (probes and keepalives included)
+    completed: int = 0  # replies matched to their command
+    bytes_out: int = 0
+    bytes_in: int = 0
+    timeouts: int = 0
+    protocol_errors: int = 0  # echo mismatches, malformed replies, stray bytes after a reply
+    resets_seen: int = 0  # resets noticed while a command was under way
+    resyncs: int = 0
+    retries: int = 0  # opt-in retries of pure reads
+    broadcasts: int = 0
+    garbage_bytes: int = 0
+    dropped_before_write: int = 0  # requests whose caller gave up while they were queued
+
+    def plus(self, other: LinkStats) -> LinkStats:
+        """Field-by-field sum (a Robot's counters over the links its reconnects used)."""
+        return LinkStats(*(getattr(self, f.name) + getattr(other, f.name) for f in dataclasses.fields(self)))
+
+
+@dataclass(eq=False, slots=True)
+class Request(Generic[T]):
+    """One command on its way: what to write, who waits, and (once written) its deadline."""
+
+    command: Command[T]
+    args: tuple[ArgValue, ...]
+    packet: bytes
+    future: asyncio.Future[T]
+    internal: bool = False  # the link's own probe
+    broadcasts_expected: bool = False
+    deadline: float = 0.0  # loop time
+    allowed: float = 0.0  # seconds the link allows for the reply
+
+
+class PortLogger(logging.LoggerAdapter[logging.Logger]):
+    def process(self, msg: Any, kwargs: Any) -> tuple[Any, Any]:
+        return f"[{self.extra['port'] if self.extra else '?'}] {msg}", kwargs
+
+
+def with_port(port: str, error: ScribblerError) -> ScribblerError:
+    """The same error with the port in front of its message (the link state knows no ports)."""
+    prefixed = type(error)(f"{port}: {error}")
+    prefixed.__cause__ = error.__cause__ or error
+    return prefixed

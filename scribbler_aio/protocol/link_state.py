@@ -1,0 +1,443 @@
+"""The sans-I/O state of one robot link: bytes in, events out; no asyncio, no clock, no I/O.
+
+In the spirit of h11's ``Connection`` and asyncpg's ``CoreProtocol``: :class:`LinkState` owns the reply
+parser and every mode that changes how bytes are read (echo mode, whether a Fluke is in front, the
+Fluke's orientation). The I/O shell (``scribbler_aio.link``) calls :meth:`LinkState.begin` right before
+it writes a command, feeds every byte it reads to :meth:`LinkState.receive`, and acts on the events:
+
+- :class:`Completed`: a reply is whole, checked and decoded: hand ``value`` to its caller.
+- :class:`Held`: a reply is whole and decoded, but bytes may still be following it (garbage that landed
+  inside a reply pushes its tail out behind it, and the wire has no checksum). The shell releases it
+  with :meth:`LinkState.release_held` once it knows nothing followed (the read that completed it was
+  shorter than the read size, or a guard time passed); the next command's intact echo, or stray bytes,
+  settle it here first.
+- :class:`Failed`: the exchange (or a held reply) failed with a typed error; ``resync`` says whether
+  the stream may be out of step, so the shell must wait for a quiet line and discard before writing.
+- :class:`ResetHeard`: the robot broadcast its name while connected: it rebooted.
+- :class:`StrayBytes`: bytes that belong to no reply (reported, counted, never returned as data).
+
+Modes change only through this class: a reply to SET_ECHO_MODE sets the echo mode (its own reply
+already follows the new mode), GET_INFO's line says whether a Fluke is in front, SET_FORWARDNESS and
+reading the orientation mark (GET_SERIAL_MEM at page 0, offset 0) set the Fluke's orientation, and
+:meth:`LinkState.assume` states modes known from elsewhere. Each exchange carries an opaque ``tag``
+from the shell (its request), which every event names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import ProtocolError, RobotResetError, ScribblerError
+from .commands import GET_INFO, GET_SERIAL_MEM, Command, Target
+from .fluke_facts import ORIENTATION_ADDRESS, fluke_forward_from_mark
+from .models import RobotInfo
+from .parser import Broadcast, Expectation, Garbage, ParserState, Reply, ReplyFailed, ReplyParser
+from .shapes import NoReply
+from .wire import broadcast_name, find_broadcast
+
+__all__ = [
+    "Begun",
+    "Completed",
+    "Failed",
+    "Held",
+    "LinkEvent",
+    "LinkState",
+    "ResetHeard",
+    "StrayBytes",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Completed:
+    """The reply to ``tag``'s command, decoded: ``value``. ``sensors`` is True for the GET_ALL sensor
+    block (every SET answers with it), so the shell can keep the latest reading."""
+
+    tag: Any
+    value: Any
+    sensors: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Held:
+    """``tag``'s reply is whole and decoded, but not yet proven whole: see the module docstring."""
+
+    tag: Any
+
+
+@dataclass(frozen=True, slots=True)
+class Failed:
+    """``tag``'s command failed with ``error``. With ``resync`` the stream may be out of step."""
+
+    tag: Any
+    error: ScribblerError
+    resync: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class ResetHeard:
+    """A name broadcast while connected: the robot has just rebooted (protocol.md §4.3). With
+    ``expected`` it came where the robot may still be finishing one (the first command after connect
+    or a reset): not a reset."""
+
+    broadcast: Broadcast
+    expected: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class StrayBytes:
+    """Bytes that belong to no reply and no broadcast. ``expected`` is True where noise is normal
+    (before the first echo at connect, after a reset), so the shell logs them quietly."""
+
+    data: bytes
+    expected: bool = False
+
+
+LinkEvent = Completed | Held | Failed | ResetHeard | StrayBytes
+
+
+@dataclass(frozen=True, slots=True)
+class Begun:
+    """What :meth:`LinkState.begin` decided: the ``packet`` to write, the ``expectation`` registered
+    for its reply (None when nothing comes back), the device's own ``busy`` seconds before it can
+    answer (a tone's length), and the events the parser gave for bytes it already held."""
+
+    packet: bytes
+    expectation: Expectation | None
+    busy: float
+    events: list[LinkEvent]
+
+    @property
+    def reply_size(self) -> int:
+        """The longest reply the expectation allows, in bytes (for the wire time of the deadline)."""
+        return 0 if self.expectation is None else self.expectation.max_size
+
+
+@dataclass(slots=True)
+class _Exchange:
+    tag: Any
+    command: Command[Any]
+    args: tuple[Any, ...]
+    expectation: Expectation
+    broadcasts_expected: bool
+
+
+@dataclass(slots=True)
+class _HeldReply:
+    tag: Any
+    command: Command[Any]
+    value: Any
+
+
+_NO_EVENTS: list[LinkEvent] = []  # never appended to: returned for "nothing happened"
+_BODY, _TRAILER = ParserState.BODY, ParserState.TRAILER
+
+
+class LinkState:
+    """One robot link's protocol state. Not thread-safe; one exchange at a time."""
+
+    __slots__ = (
+        "_current",
+        "_discarded",
+        "_discarding",
+        "_echo_mode",
+        "_expectations",
+        "_fluke_forward",
+        "_held",
+        "_parser",
+        "_via_fluke",
+    )
+
+    def __init__(self) -> None:
+        self._parser = ReplyParser()
+        self._echo_mode = False  # the robot appends a trailer byte to every reply (protocol.md §2.1)
+        self._via_fluke = False  # a Fluke relays the robot: SET_MOTORS echoes may be rewritten (§2.3)
+        self._fluke_forward: bool | None = None  # the Fluke's orientation, once known
+        self._current: _Exchange | None = None
+        self._held: _HeldReply | None = None
+        self._discarding = False
+        self._discarded = bytearray()
+        self._expectations: dict[tuple[int, bytes], Expectation] = {}  # for the current modes
+
+    # -- modes ------------------------------------------------------------------------------------
+
+    @property
+    def echo_mode(self) -> bool:
+        return self._echo_mode
+
+    @property
+    def via_fluke(self) -> bool:
+        return self._via_fluke
+
+    @property
+    def fluke_forward(self) -> bool | None:
+        """True: the Fluke rewrites SET_MOTORS; False: it does not; None: not known yet (either echo
+        is accepted)."""
+        return self._fluke_forward
+
+    def assume(
+        self,
+        *,
+        echo_mode: bool | None = None,
+        via_fluke: bool | None = None,
+        fluke_forward: bool | None = None,
+    ) -> None:
+        """State modes known from elsewhere (a robot known to be in echo mode, say). None: unchanged."""
+        if echo_mode is not None:
+            self._echo_mode = bool(echo_mode)
+        if via_fluke is not None:
+            self._via_fluke = bool(via_fluke)
+        if fluke_forward is not None:
+            self._fluke_forward = bool(fluke_forward)
+        self._expectations.clear()
+
+    # -- state ------------------------------------------------------------------------------------
+
+    @property
+    def busy(self) -> bool:
+        """A command is on the wire and its reply is not complete yet."""
+        return self._current is not None
+
+    @property
+    def holding(self) -> Any:
+        """The tag of the reply held for proof that nothing followed it, or None."""
+        held = self._held
+        return None if held is None else held.tag
+
+    @property
+    def discarding(self) -> bool:
+        return self._discarding
+
+    @property
+    def buffered(self) -> int:
+        """Bytes the parser holds (bounded by the largest reply the current expectation allows)."""
+        return self._parser.buffered
+
+    @property
+    def parser_idle(self) -> bool:
+        """Nothing expected and nothing buffered (between exchanges)."""
+        return self._parser.state is ParserState.IDLE and self._parser.buffered == 0 and not self._discarded
+
+    # -- an exchange ------------------------------------------------------------------------------
+
+    def expectation(self, command: Command[Any], packet: bytes, args: tuple[Any, ...]) -> Expectation:
+        """What the reply to ``packet`` looks like under the current modes."""
+        key = (id(command), packet)
+        cached = self._expectations.get(key)
+        if cached is not None:
+            return cached
+        echo_mode = self._echo_mode
+        if command.sets_echo_mode:
+            echo_mode = bool(args[0])  # the reply already follows the new mode (protocol.md §3.1)
+        trailer = 1 if echo_mode and command.target is Target.ROBOT and not command.resets_robot else 0
+        echoes = command.echo_candidates(packet, via_fluke=self._via_fluke, fluke_forward=self._fluke_forward)
+        made = Expectation(echoes, command.reply.shape, trailer)
+        if len(self._expectations) >= 64:  # GET_WINDOW.sized() makes new commands: stay bounded
+            self._expectations.clear()
+        self._expectations[key] = made
+        return made
+
+    def begin(
+        self,
+        command: Command[Any],
+        args: tuple[Any, ...] = (),
+        *,
+        tag: Any = None,
+        packet: bytes | None = None,
+        broadcasts_expected: bool = False,
+    ) -> Begun:
+        """Start an exchange: returns the packet to write and registers what its reply looks like.
+        Call it right before writing, with no await between. ``packet`` skips encoding again when the
+        caller already validated the arguments with ``command.encode``. ``broadcasts_expected``: the
+        robot may still be finishing a name broadcast (the first command after connect or a reset),
+        so a broadcast before the echo is not a reset.
+
+        Raises ValueError for bad arguments and RuntimeError while an exchange is under way.
+        """
+        if self._current is not None or self._discarding:
+            raise RuntimeError("begin() while an exchange is under way or the line is being discarded")
+        if packet is None:
+            packet = command.encode(*args)
+        busy = command.device_time(args)
+        if command.resets_robot:
+            # SOFT_RESET: the robot reboots mid-echo; what follows is drained by the shell (§4.2)
+            return Begun(packet, None, busy, _NO_EVENTS)
+        expectation = self.expectation(command, packet, args)
+        if type(expectation.shape) is NoReply and not expectation.echoes:
+            # a Fluke setting: nothing comes back (protocol.md §3.2); it takes effect before the next
+            self._learn(command, args, None)
+            return Begun(packet, None, busy, [Completed(tag, None)])
+        self._current = _Exchange(tag, command, args, expectation, broadcasts_expected)
+        early = self._parser.expect(expectation)
+        events = self._handle(early) if early else _NO_EVENTS
+        return Begun(packet, expectation, busy, events)
+
+    def receive(self, data: bytes, *, nothing_follows: bool = False) -> list[LinkEvent]:
+        """Feed bytes read from the wire; returns what they mean. ``nothing_follows``: the shell knows
+        no byte was waiting behind these (its read came back shorter than the read size), so a reply
+        they complete is released at once instead of held."""
+        if self._discarding:
+            if len(self._discarded) < 64:
+                self._discarded += data[: 64 - len(self._discarded)]
+            return _NO_EVENTS
+        parsed = self._parser.feed(data)
+        if not parsed:
+            return _NO_EVENTS
+        events = self._handle(parsed)
+        held = self._held
+        if (
+            nothing_follows
+            and held is not None
+            and events
+            and type(events[-1]) is Held
+            and not self._parser.buffered
+        ):
+            self._held = None
+            events[-1] = Completed(held.tag, held.value, held.command.updates_sensors)
+        return events
+
+    def abandon(self) -> Any:
+        """Give up on the exchange under way (the shell's deadline passed); returns its tag. The line
+        is discarded from now on: call :meth:`stop_discarding` once it is quiet."""
+        current, self._current = self._current, None
+        self.start_discarding()
+        return None if current is None else current.tag
+
+    def release_held(self) -> list[LinkEvent]:
+        """Nothing followed the held reply (the read that completed it was short, or the guard time
+        passed): release it."""
+        held, self._held = self._held, None
+        if held is None:
+            return _NO_EVENTS
+        return [Completed(held.tag, held.value, held.command.updates_sensors)]
+
+    def fail_held(self, why: str) -> list[LinkEvent]:
+        """Fail the held reply as possibly corrupt (bytes followed it, or the shell resyncs)."""
+        held, self._held = self._held, None
+        if held is None:
+            return _NO_EVENTS
+        error = ProtocolError(f"{held.command.name}: {why}; its reply may be corrupt")
+        return [Failed(held.tag, error, resync=False)]
+
+    # -- discarding (connect, resync, reset) -------------------------------------------------------
+
+    def start_discarding(self) -> None:
+        """From now on every byte read is dropped unparsed (the shell waits for a quiet line)."""
+        self._discarding = True
+
+    def stop_discarding(self) -> bytes:
+        """Forget the expectation, the buffer and what was dropped; returns the first bytes dropped
+        (at most 64, for the log)."""
+        dropped = bytes(self._discarded) + self._parser.cancel()
+        self._discarded.clear()
+        self._discarding = False
+        self._current = None
+        return dropped
+
+    # -- internals --------------------------------------------------------------------------------
+
+    def _handle(self, parsed: list[Any]) -> list[LinkEvent]:
+        out: list[LinkEvent] = []
+        for event in parsed:
+            if type(event) is Reply:
+                if self._held is not None:
+                    out += self.release_held()
+                self._reply(event, out)
+            elif type(event) is Garbage:
+                if self._held is not None:
+                    out += self.fail_held(f"{len(event.data)} stray bytes followed it")
+                current = self._current
+                out.append(StrayBytes(event.data, current is not None and current.broadcasts_expected))
+            elif type(event) is Broadcast:
+                out += self.release_held()  # an intact frame: the reply before it was whole
+                current = self._current
+                if current is not None and current.broadcasts_expected:
+                    out.append(ResetHeard(event, expected=True))
+                    continue
+                if current is not None:
+                    # a broadcast while connected means the robot rebooted: this command is lost
+                    self._current = None
+                    self.start_discarding()
+                    out.append(Failed(current.tag, _reset_error(current.command, "it broadcast its name")))
+                out.append(ResetHeard(event))
+            elif isinstance(event, ReplyFailed):
+                if self._held is not None:
+                    out += self.fail_held("the next reply started with stray bytes")
+                current, self._current = self._current, None
+                if current is not None:
+                    self.start_discarding()
+                    out.append(Failed(current.tag, ProtocolError(f"{current.command.name}: {event.error}")))
+        if self._held is not None and self._parser.state in (_BODY, _TRAILER):
+            current = self._current
+            if current is not None and current.expectation.echoes:
+                out += self.release_held()  # the next command's echo arrived intact: nothing followed
+        return out
+
+    def _reply(self, reply: Reply, out: list[LinkEvent]) -> None:
+        current, self._current = self._current, None
+        if current is None:
+            return
+        command = current.command
+        try:
+            value = self._decode(command, reply)
+        except ProtocolError as exc:
+            reset = self._reset_inside(command, reply, out)
+            self.start_discarding()
+            out.append(Failed(current.tag, reset or exc))
+            return
+        self._learn(command, current.args, value)
+        if command.reply.shape.max_size:
+            self._held = _HeldReply(current.tag, command, value)
+            out.append(Held(current.tag))
+        else:
+            out.append(Completed(current.tag, value, command.updates_sensors))
+
+    @staticmethod
+    def _decode(command: Command[Any], reply: Reply) -> Any:
+        if reply.trailer:
+            trailer = reply.trailer[0]
+            # a Scribbler 1 repeats the first data byte for name, password and data reads (§2.1)
+            if trailer != command.opcode and not (reply.data and trailer == reply.data[0]):
+                raise ProtocolError(
+                    f"{command.name}: echo-mode trailer {reply.trailer.hex()} is neither the command "
+                    "nor the first data byte"
+                )
+        try:
+            return command.reply.decode(reply.data)
+        except ProtocolError as exc:
+            raise ProtocolError(f"{command.name}: {exc}") from exc
+
+    def _learn(self, command: Command[Any], args: tuple[Any, ...], value: Any) -> None:
+        """Modes the reply just proved (before the next command is begun)."""
+        if command.sets_echo_mode:
+            self._echo_mode = bool(args[0])
+            self._expectations.clear()
+        elif command.sets_forwardness:
+            self._fluke_forward = bool(args[0])
+            self._expectations.clear()
+        elif command is GET_SERIAL_MEM and tuple(args) == ORIENTATION_ADDRESS and isinstance(value, int):
+            self._fluke_forward = fluke_forward_from_mark(value)
+            self._expectations.clear()
+        elif command is GET_INFO:
+            # GET_INFO: a Fluke in front adds its own "fluke:x.y.z" key to the line (protocol.md §2.3)
+            self._via_fluke = RobotInfo.parse(str(value)).fluke_version is not None
+            self._expectations.clear()
+
+    def _reset_inside(
+        self, command: Command[Any], reply: Reply, out: list[LinkEvent]
+    ) -> RobotResetError | None:
+        """A robot that reboots after echoing sends its broadcast where the reply data should be: the
+        body reader takes it for data. Recognise it, so the caller gets the real reason and the robot
+        is set up again. The frame may be cut short by the reply's length (its tail follows as stray
+        bytes): the reset is certain, the name then has only the bytes that arrived."""
+        raw = reply.data + reply.trailer
+        found = find_broadcast(raw)
+        if found is None:
+            return None
+        at, frame = found
+        out.append(ResetHeard(Broadcast(broadcast_name(frame or raw[at:]), frame or raw[at:])))
+        return _reset_error(command, "its name broadcast arrived in place of the reply")
+
+
+def _reset_error(command: Command[Any], how: str) -> RobotResetError:
+    return RobotResetError(f"the robot reset during {command.name} ({how}); the command was not replayed")

@@ -1,0 +1,54 @@
+"""Resync: how a link gets back in step after a fault (GUIDE.md "The link", rule 4).
+
+Write nothing, wait for a quiet line (bounded by ``resync_max``), discard; then one GET_ALL probe proves
+the stream is in step. A probe answered out of step (a late reply was still on its way: a Scribbler 1
+echoes the probe in hardware even while busy) gets one more quiet-and-discard round, never a second
+probe. The outcome is an error when the robot is still not answering; the link then stays open and
+marks itself out of sync (silence alone never ends a link whose port is open).
+"""
+
+from __future__ import annotations
+
+import asyncio
+from typing import TYPE_CHECKING
+
+from .errors import CommandTimeoutError, ConnectionLostError, ProtocolError, ScribblerError
+
+if TYPE_CHECKING:
+    from .link import Link
+
+__all__ = ["resync"]
+
+
+async def resync(link: Link, reason: str) -> ScribblerError | None:
+    """Bring ``link`` back in step; None when it is, else why not. Only the link's worker calls it."""
+    link.stats.resyncs += 1
+    link.log.warning("resync after %s", reason)
+    if not await _discard_until_quiet(link):
+        return ProtocolError(f"{link.port}: the line did not go quiet within {link.options.resync_max:g} s")
+    if not link.options.resync_probe:
+        return None
+    probe = link.write_probe()
+    await asyncio.wait([probe])  # a held probe reply resolves within the guard time
+    failure = probe.exception()
+    if isinstance(failure, CommandTimeoutError):
+        return CommandTimeoutError(f"{link.port}: the robot does not answer (no reply to the resync probe)")
+    if isinstance(failure, ConnectionLostError):
+        raise failure
+    if failure is not None:
+        link.log.info("resync probe answered out of step (%s); draining once more", failure)
+        if not await _discard_until_quiet(link):
+            return ProtocolError(
+                f"{link.port}: the line did not go quiet within {link.options.resync_max:g} s"
+            )
+    return None
+
+
+async def _discard_until_quiet(link: Link) -> bool:
+    link.discard_input()
+    try:
+        return await link.wait_quiet(link.options.resync_max)
+    finally:
+        dropped = link.state.stop_discarding()
+        if dropped:
+            link.log.debug("resync discarded %d+ bytes: %s", len(dropped), dropped[:32].hex(" "))

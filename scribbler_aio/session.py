@@ -1,0 +1,288 @@
+"""A robot's connection over time: its lifecycle state, its current link, reconnects, keepalive and
+re-initialisation after a reset. :class:`~scribbler_aio.Robot` holds one and sends through it.
+
+The lifecycle and its transitions are in :mod:`scribbler_aio.lifecycle`. The set-up sequence itself
+(echo mode, info, Fluke, name) is the robot's: the session calls the ``set_up`` it was given whenever a
+link is new or the robot rebooted.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Awaitable, Callable
+from typing import TypeVar
+
+from .errors import CommandTimeoutError, ConnectionLostError, ProtocolError, ScribblerError
+from .events import BroadcastHeard, ConnectionLost, EventHub, Reinitialized
+from .keepalive import Keepalive
+from .lifecycle import RobotState, check_transition
+from .link import Link, LinkStats, Priority
+from .options import RobotOptions
+from .protocol.codecs import ArgValue
+from .protocol.commands import Command
+from .protocol.models import SensorReading
+from .protocol.parser import Broadcast
+from .reconnect import reconnect_with_backoff
+from .registry import claim, release
+from .transport import open_serial
+
+__all__ = ["Session"]
+
+_log = logging.getLogger(__name__)
+T = TypeVar("T")
+
+SetUp = Callable[[Link], Awaitable[None]]
+
+
+class Session:
+    """One robot's port, from open to close, across reconnects."""
+
+    def __init__(self, port: str, options: RobotOptions, set_up: SetUp) -> None:
+        self.port = port
+        self.options = options
+        self.events = EventHub(options.events_buffer)
+        self.last_sensors: SensorReading | None = None
+        self._set_up = set_up
+        self._link: Link | None = None
+        self._state = RobotState.NEW
+        self._ready = asyncio.Event()  # set while READY: calls made while reconnecting wait on it
+        self._reinit_task: asyncio.Task[None] | None = None
+        self._reconnect_task: asyncio.Task[None] | None = None
+        self._keepalive: Keepalive | None = None
+        self._claimed = False
+        self._retired_stats = LinkStats()  # counters of links replaced by reconnects
+
+    # -- state --------------------------------------------------------------------------------------
+
+    @property
+    def state(self) -> RobotState:
+        return self._state
+
+    @property
+    def link(self) -> Link | None:
+        return self._link
+
+    @property
+    def stats(self) -> LinkStats:
+        if self._link is None:
+            raise ConnectionLostError(f"{self.port}: not connected")
+        current = self._link.stats
+        return self._retired_stats.plus(current) if self._retired_stats.exchanges else current
+
+    @property
+    def is_connected(self) -> bool:
+        link = self._link
+        return (
+            self._state in (RobotState.READY, RobotState.RESETTING) and link is not None and link.is_connected
+        )
+
+    @property
+    def is_reconnecting(self) -> bool:
+        return self._reconnect_task is not None and not self._reconnect_task.done()
+
+    def _enter(self, state: RobotState) -> None:
+        check_transition(self._state, state)
+        _log.debug("[%s] %s -> %s", self.port, self._state.name, state.name)
+        self._state = state
+        if state is RobotState.READY:
+            self._ready.set()
+        else:
+            self._ready.clear()
+
+    # -- opening and closing ------------------------------------------------------------------------
+
+    async def open(self) -> None:
+        """Open the port and set the robot up; bounded by ``options.connect_timeout``."""
+        if self._state is not RobotState.NEW:
+            closed = self._state is RobotState.CLOSED
+            raise ScribblerError(f"{self.port}: robot is closed" if closed else f"{self.port}: already open")
+        claim(self.port)
+        self._claimed = True
+        try:
+            await self._connect_link(fallback=RobotState.NEW)
+        except BaseException:
+            self._release_port()
+            raise
+
+    async def reconnect(self) -> None:
+        """One attempt to reopen a lost robot's port and set it up again."""
+        if self._state not in (RobotState.LOST, RobotState.RECONNECTING):
+            raise ScribblerError(f"{self.port}: reconnect() needs a lost robot; it is {self._state.value}")
+        old = self._link
+        await self._connect_link(fallback=self._state)
+        if old is not None and old is not self._link:
+            self._retired_stats = self._retired_stats.plus(old.stats)
+
+    async def _connect_link(self, *, fallback: RobotState) -> None:
+        """Open a new link and set the robot up; on any failure the new link is closed again and the
+        robot goes back to ``fallback``."""
+        opts = self.options
+        old = self._link
+        self._enter(RobotState.OPENING)
+        try:
+            async with asyncio.timeout(opts.connect_timeout):
+                _, link = await open_serial(
+                    self.port,
+                    self._new_link,
+                    baudrate=opts.baudrate,
+                    backend=opts.backend,
+                    open_timeout=opts.open_timeout,
+                    dtr=opts.dtr,
+                )
+                self._link = link
+                self._enter(RobotState.SETTING_UP)
+                await link.wait_connected()
+                await link.drain()
+                await self._set_up(link)
+                if not link.is_connected:
+                    raise ConnectionLostError(f"{self.port}: the port closed during set-up")
+        except BaseException as exc:
+            new, self._link = self._link, old  # a failed reconnect keeps the dead link's counters
+            if new is not None and new is not old:
+                await new.close()
+            if self._state is not RobotState.CLOSED:
+                self._enter(fallback)
+            if isinstance(exc, ConnectionLostError | ProtocolError | CommandTimeoutError):
+                detail = str(exc).removeprefix(f"{self.port}: ")
+                raise type(exc)(f"{self.port}: no working Scribbler here: {detail}") from exc
+            if isinstance(exc, TimeoutError):
+                raise CommandTimeoutError(
+                    f"{self.port}: no Scribbler answered within {opts.connect_timeout:g} s"
+                ) from None
+            raise
+        if opts.keepalive_interval is not None:
+            self._keepalive = Keepalive(link, opts.keepalive_interval)
+        self._enter(RobotState.READY)
+
+    def _new_link(self) -> Link:
+        link: Link | None = None
+
+        def lost(error: ConnectionLostError) -> None:
+            if link is not None and link is self._link:  # not a link already replaced by a reconnect
+                self._link_lost(error)
+
+        link = Link(
+            self.port,
+            self.options,
+            on_broadcast=self._broadcast_heard,
+            on_sensors=self._sensors_seen,
+            on_lost=lost,
+        )
+        return link
+
+    async def close(self) -> None:
+        self._enter(RobotState.CLOSED)
+        self._ready.set()  # wake callers waiting for a reconnect: they see CLOSED
+        for task in (self._reinit_task, self._reconnect_task):
+            if task is not None and not task.done():
+                task.cancel()
+                await asyncio.gather(task, return_exceptions=True)
+        self._reinit_task = self._reconnect_task = None
+        keepalive, self._keepalive = self._keepalive, None
+        if keepalive is not None:
+            keepalive.stop()
+            await keepalive.wait_stopped()
+        link = self._link
+        if link is not None:
+            await link.close()
+        self._release_port()
+        self.events.close()
+
+    def _release_port(self) -> None:
+        if self._claimed:
+            self._claimed = False
+            release(self.port)
+
+    # -- loss and reconnect -------------------------------------------------------------------------
+
+    def _link_lost(self, error: ConnectionLostError) -> None:
+        if self._keepalive is not None:
+            self._keepalive.stop()
+            self._keepalive = None
+        if self._state not in (RobotState.READY, RobotState.RESETTING):
+            return  # closing, or an attempt under way: that attempt reports its own failure
+        reconnect = self.options.reconnect
+        self._enter(RobotState.RECONNECTING if reconnect else RobotState.LOST)
+        self.events.publish(ConnectionLost(self.port, error, final=not reconnect))
+        if reconnect:
+            self._reconnect_task = asyncio.get_running_loop().create_task(
+                self._keep_reconnecting(error), name=f"scribbler-reconnect {self.port}"
+            )
+
+    async def _keep_reconnecting(self, error: ConnectionLostError) -> None:
+        if not await reconnect_with_backoff(self.port, self.options, self.events, self.reconnect):
+            self._enter(RobotState.LOST)
+            self.events.publish(ConnectionLost(self.port, error, final=True))
+
+    # -- resets -------------------------------------------------------------------------------------
+
+    def _sensors_seen(self, reading: SensorReading) -> None:
+        self.last_sensors = reading
+
+    def _broadcast_heard(self, broadcast: Broadcast) -> None:
+        # A broadcast while connected means the robot rebooted (protocol.md §4.3): set it up again.
+        self.events.publish(BroadcastHeard(self.port, broadcast.name))
+        if self._state is RobotState.READY and (self._reinit_task is None or self._reinit_task.done()):
+            self._reinit_task = asyncio.get_running_loop().create_task(
+                self._quietly(self.set_up_again("robot broadcast its name: it rebooted"))
+            )
+
+    async def _quietly(self, setting_up: Awaitable[None]) -> None:
+        try:
+            await setting_up
+        except ScribblerError as exc:
+            _log.warning("[%s] re-initialisation failed: %s", self.port, exc)
+
+    async def set_up_again(self, reason: str) -> None:
+        """The robot rebooted (a broadcast, or ``soft_reset()``): run the set-up again (RESETTING), then
+        publish Reinitialized. Commands keep going meanwhile."""
+        link = self._link
+        if link is None or self._state is not RobotState.READY:
+            return
+        self._enter(RobotState.RESETTING)
+        try:
+            await self._set_up(link)
+        finally:
+            if self.state is RobotState.RESETTING:  # not closed or lost meanwhile
+                self._enter(RobotState.READY)
+        self.events.publish(Reinitialized(self.port, reason))
+
+    # -- sending ------------------------------------------------------------------------------------
+
+    def send(
+        self, command: Command[T], *args: ArgValue, priority: Priority = Priority.NORMAL
+    ) -> Awaitable[T]:
+        """Send through the current link; while reconnecting, wait for it first (up to the command's own
+        bound). No coroutine of its own on the happy path."""
+        link = self._link
+        if link is not None and self._state.sends:
+            return link.send(command, *args, priority=priority)
+        return self._send_when_ready(command, args, priority)
+
+    async def _send_when_ready(
+        self, command: Command[T], args: tuple[ArgValue, ...], priority: Priority
+    ) -> T:
+        command.encode(*args)  # bad arguments fail before any wait
+        if self._state.waits:
+            bound = self.options.reply_timeout + command.device_time(args)  # the command's own bound
+            try:
+                async with asyncio.timeout(bound):
+                    await self._ready.wait()
+            except TimeoutError:
+                raise ConnectionLostError(f"{self.port}: still reconnecting after {bound:g} s") from None
+        state = self._state
+        if state is RobotState.CLOSED:
+            raise ScribblerError(f"{self.port}: robot is closed")
+        if not state.sends:
+            raise ConnectionLostError(f"{self.port}: not connected ({state.value})")
+        return await self.send(command, *args, priority=priority)
+
+    def submit_now(
+        self, command: Command[T], *args: ArgValue, priority: Priority = Priority.URGENT
+    ) -> asyncio.Future[T]:
+        """Queue ``command`` synchronously (a timed motion's stop from an exception path)."""
+        link = self._link
+        if link is None:
+            raise ConnectionLostError(f"{self.port}: not connected")
+        return link.submit(command, *args, priority=priority)
