@@ -26,6 +26,10 @@ BENCHMARKS: dict[str, Callable[[Config], Section | list[Section]]] = {
     "fleet": fleet.run,
     "memory": memory.run,
 }
+# not in the default suite; run with --only NAME
+EXTRA: dict[str, Callable[[Config], Section | list[Section]]] = {
+    "fleet-emulator": fleet.run_emulators,
+}
 
 
 def git_revision() -> str:
@@ -77,17 +81,26 @@ def report(sections: Sequence[Section], header: dict[str, str], repeats: int) ->
     ]
     lines += table(sections)
     for section in sections:
-        if section.notes:
-            lines += ["", f"**{section.title}**: " + " ".join(section.notes)]
+        if section.notes or section.command:
+            made_by = f" (`{section.command}`)" if section.command else ""
+            lines += ["", f"**{section.title}**{made_by}: " + " ".join(section.notes)]
     if HISTORY.exists():
         lines += ["", HISTORY.read_text().rstrip()]
     return "\n".join(lines) + "\n"
 
 
+def section_command(name: str, config: Config) -> str:
+    """The command that reproduces one benchmark's sections alone, with this run's counts."""
+    quick = ["--quick"] if config.quick else []
+    return shlex.join(["python", "-m", "bench", *quick, "--repeats", str(config.repeats), "--only", name])
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="smoke run with small counts (CI)")
-    ap.add_argument("--only", action="append", choices=sorted(BENCHMARKS), help="run only this (repeatable)")
+    ap.add_argument(
+        "--only", action="append", choices=sorted({**BENCHMARKS, **EXTRA}), help="run only this (repeatable)"
+    )
     ap.add_argument("--repeats", type=int, default=None, help="repeats per figure (default 5, quick 2)")
     ap.add_argument("--output", type=Path, default=HERE / "RESULTS.md", help="where to write the report")
     args = ap.parse_args(argv)
@@ -107,10 +120,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     clock = time.perf_counter()
     for name in args.only or list(BENCHMARKS):
         print(f"== {name}", file=sys.stderr, flush=True)
-        result = BENCHMARKS[name](config)
-        sections += result if isinstance(result, list) else [result]
+        result = {**BENCHMARKS, **EXTRA}[name](config)
+        made = result if isinstance(result, list) else [result]
+        for section in made:
+            section.command = section_command(name, config)
+        sections += made
     header["load average at end"] = load_average()
     header["duration"] = f"{time.perf_counter() - clock:.0f} s"
+    print(f"command: {header['command']}")
     print("\n".join(table(sections)))
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(report(sections, header, config.repeats))

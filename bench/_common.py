@@ -93,6 +93,7 @@ class Section:
     title: str
     figures: list[Figure] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    command: str = ""  # the command that reproduces this section alone (set by bench/__main__.py)
 
     def add(self, figure: Figure) -> Figure:
         self.figures.append(figure)
@@ -125,21 +126,52 @@ class EmulatorProcess:
     ports: list[str]
 
     def cpu_seconds(self) -> float:
-        """User + system CPU time of the process so far (/proc/PID/stat), 0.0 where unavailable."""
-        try:
-            with open(f"/proc/{self.proc.pid}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-        except OSError:
-            return 0.0
-        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        """CPU time of the process so far, 0.0 where unavailable.
+
+        From its threads' /proc/PID/task/TID/schedstat (nanoseconds) where the kernel has schedstats,
+        else /proc/PID/stat's user + system time (10 ms ticks: too coarse for short windows).
+        """
+        return process_cpu_seconds(self.proc.pid)
+
+
+def process_cpu_seconds(pid: int) -> float:
+    """CPU time of process ``pid`` so far (see :meth:`EmulatorProcess.cpu_seconds`)."""
+    try:
+        total = 0
+        for tid in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{tid}/schedstat") as f:
+                total += int(f.read().split()[0])
+        return total / 1e9
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 async def start_emulators(
     count: int, *, robot: str = "scribbler", baud: int | None = None
 ) -> EmulatorProcess:
-    args = [sys.executable, "-m", "bench.emulators", "--count", str(count), "--robot", robot]
+    args = ["bench.emulators", "--count", str(count), "--robot", robot]
     if baud is not None:
         args += ["--baud", str(baud)]
+    return await start_helper(args, count)
+
+
+async def start_responders(count: int, *, baud: int | None = None) -> EmulatorProcess:
+    """``python -m bench.responder``: one cheap process answering ``count`` ptys (paced at ``baud``)."""
+    args = ["bench.responder", "--count", str(count)]
+    if baud is not None:
+        args += ["--baud", str(baud)]
+    return await start_helper(args, count)
+
+
+async def start_helper(module_args: Sequence[str], count: int) -> EmulatorProcess:
+    """``python -m MODULE ...``, which prints ``count`` ports, one per line, and serves until stdin closes."""
+    args = [sys.executable, "-m", *module_args]
     proc = await asyncio.create_subprocess_exec(
         *args, stdin=asyncio.subprocess.PIPE, stdout=asyncio.subprocess.PIPE
     )
@@ -150,7 +182,7 @@ async def start_emulators(
             while len(ports) < count:
                 line = await proc.stdout.readline()
                 if not line:
-                    raise RuntimeError(f"emulator process exited with {await proc.wait()}")
+                    raise RuntimeError(f"{module_args[0]} process exited with {await proc.wait()}")
                 ports.append(line.decode().strip())
     except BaseException:
         await stop_emulators(EmulatorProcess(proc, ports))
@@ -181,9 +213,22 @@ async def emulator_fleet(
 ) -> AsyncIterator[list[EmulatorProcess]]:
     """``count`` emulators spread over ceil(count / per_process) helper processes."""
     sizes = [min(per_process, count - i) for i in range(0, count, per_process)]
-    started = await asyncio.gather(
-        *(start_emulators(n, robot=robot, baud=baud) for n in sizes), return_exceptions=True
-    )
+    async with _helpers([start_emulators(n, robot=robot, baud=baud) for n in sizes]) as procs:
+        yield procs
+
+
+@contextlib.asynccontextmanager
+async def responder_fleet(
+    processes: int, per_process: int, *, baud: int | None = None
+) -> AsyncIterator[list[EmulatorProcess]]:
+    """``processes`` responder processes (``python -m bench.responder``), ``per_process`` ptys each."""
+    async with _helpers([start_responders(per_process, baud=baud) for _ in range(processes)]) as procs:
+        yield procs
+
+
+@contextlib.asynccontextmanager
+async def _helpers(starts: Sequence[Awaitable[EmulatorProcess]]) -> AsyncIterator[list[EmulatorProcess]]:
+    started = await asyncio.gather(*starts, return_exceptions=True)
     good = [s for s in started if isinstance(s, EmulatorProcess)]
     try:
         failures = [s for s in started if isinstance(s, BaseException)]
@@ -242,10 +287,14 @@ __all__ = [
     "has_option",
     "emulator_fleet",
     "percentile",
+    "process_cpu_seconds",
     "progress",
+    "responder_fleet",
     "run_commands",
     "scribbler_aio",
     "start_emulators",
+    "start_helper",
+    "start_responders",
     "stop_emulators",
 ]
 

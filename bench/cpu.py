@@ -1,9 +1,18 @@
-"""(b) Client CPU per command, end to end over a pty against an unpaced emulator in another process.
+"""(b) Client CPU per command and event-loop iterations per command: the library against the bare floor.
 
-Client process CPU time (``time.process_time``: user + system, all threads) divided by the number of
-commands, awaited one after another through the public Robot API. For context, the same figure for a
-bare ``asyncio.Protocol`` on the same transport (pyserial-asyncio-fast) doing the same exchange with
-no stack at all: the floor any client on this transport pays on this machine.
+Headline (section "lean"): one robot, unpaced, a cheap responder (``python -m bench.responder``) in
+another process serving two ptys: the library (``Robot.get_all``) on one, a bare ``asyncio.Protocol``
+(bench/bare.py: same transport, same GET_ALL exchange, no stack) on the other, both open on the same loop
+and measured in alternating slices of the same run. Client CPU is process time (``time.process_time``:
+user + system, all threads) divided by the commands awaited one after another; the ratio is taken per
+repeat. Run once on the default asyncio loop and once on uvloop when it is installed.
+
+Iterations (section "iterations"): the same exchange on a default selector loop whose selector counts
+``select()`` calls, with every callback the loop runs counted too (bench/loops.py); counted on their own
+run, since counting costs time.
+
+Context (section "cpu"): the library's get_all, motors and beep0 against the project's own unpaced
+emulator, with the bare floor on the same port.
 """
 
 from __future__ import annotations
@@ -11,17 +20,12 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import time
-from typing import cast
-
-import serial_asyncio_fast
+from collections.abc import Awaitable, Callable
 
 from scribbler_aio import RobotOptions
-from scribbler_aio.protocol import commands as cmds
 
 from ._common import (
     OPTIONS,
-    PACKET,
-    SENSOR_BLOCK,
     Config,
     Figure,
     Section,
@@ -29,53 +33,142 @@ from ._common import (
     connected,
     emulator_fleet,
     has_option,
+    progress,
+    responder_fleet,
 )
+from .bare import BareClient
+from .loops import UVLOOP_MISSING, counting_callbacks, counting_loop, loop_factories
 
 KEY = "cpu"
-TITLE = "(b) client CPU per command (unpaced emulator, other process)"
-
-
-class _Bare(asyncio.Protocol):
-    """Waits for ``need`` bytes: the least a client can do per exchange."""
-
-    def __init__(self) -> None:
-        self.buf = bytearray()
-        self.need = PACKET + SENSOR_BLOCK
-        self.waiter: asyncio.Future[None] | None = None
-
-    def data_received(self, data: bytes) -> None:
-        self.buf += data
-        if len(self.buf) >= self.need and self.waiter is not None and not self.waiter.done():
-            self.waiter.set_result(None)
+TITLE = "(b) client CPU per command (unpaced project emulator, other process)"
+LEAN_TITLE = "(b) client CPU per GET_ALL: library vs bare, same loop, same run (unpaced responder)"
+ITER_TITLE = "(b) event-loop iterations and callbacks per GET_ALL (default loop, unpaced responder)"
+RATIO_TARGET = "<= 1.3"
+ITERATIONS_TARGET = "<= 2"
+SLICES = 10  # each repeat alternates library and bare slices of count / SLICES commands
 
 
 async def bare_exchanges(port: str, count: int) -> tuple[float, float]:
-    """(CPU seconds, wall seconds) for ``count`` bare GET_ALL exchanges."""
-    loop = asyncio.get_running_loop()
-    transport, created = await serial_asyncio_fast.create_serial_connection(loop, _Bare, port, baudrate=38400)
-    proto = cast(_Bare, created)
-    packet = cmds.GET_ALL.encode()
+    """(CPU seconds, wall seconds) for ``count`` bare GET_ALL exchanges on a fresh connection."""
+    client = await BareClient.open(port)
     try:
-
-        async def one() -> None:
-            proto.buf.clear()
-            proto.waiter = loop.create_future()
-            transport.write(packet)
-            await proto.waiter
-
         for _ in range(min(50, count)):
-            await one()
+            await client.get_all()
         cpu, wall = time.process_time(), time.perf_counter()
         for _ in range(count):
-            await one()
+            await client.get_all()
         return time.process_time() - cpu, time.perf_counter() - wall
     finally:
-        transport.close()
-        await asyncio.sleep(0.05)
+        await client.close()
+
+
+async def _cpu_per_call(call: Callable[[], Awaitable[object]], count: int) -> float:
+    """Client CPU microseconds per ``await call()``, ``count`` in a row."""
+    start = time.process_time()
+    for _ in range(count):
+        await call()
+    return (time.process_time() - start) / count * 1e6
+
+
+async def _library_vs_bare(section: Section, loop_name: str, count: int, repeats: int) -> None:
+    library = section.add(Figure(f"{loop_name}: library (Robot.get_all)", "us"))
+    bare = section.add(Figure(f"{loop_name}: bare asyncio.Protocol", "us"))
+    ratio = section.add(
+        Figure(f"{loop_name}: library / bare", "ratio", target="" if loop_name == "uvloop" else RATIO_TARGET)
+    )
+    async with responder_fleet(1, 2) as (proc,), connected(proc.ports[:1]) as (robot,):
+        client = await BareClient.open(proc.ports[1])
+        try:
+            for _ in range(min(200, count)):
+                await robot.get_all()
+                await client.get_all()
+            for _ in range(repeats):
+                # interleaved in slices, so a burst of load on this shared machine hits both alike
+                lib = b = 0.0
+                for i in range(SLICES):
+                    if i % 2:
+                        b += await _cpu_per_call(client.get_all, count // SLICES)
+                        lib += await _cpu_per_call(robot.get_all, count // SLICES)
+                    else:
+                        lib += await _cpu_per_call(robot.get_all, count // SLICES)
+                        b += await _cpu_per_call(client.get_all, count // SLICES)
+                library.values.append(lib / SLICES)
+                bare.values.append(b / SLICES)
+                ratio.values.append(lib / b)
+        finally:
+            await client.close()
+
+
+async def _count_per_call(
+    call: Callable[[], Awaitable[object]], count: int, selects: Callable[[], int]
+) -> tuple[float, float]:
+    """(loop iterations, callbacks run) per ``await call()``, ``count`` in a row."""
+    with counting_callbacks() as callbacks:
+        before = selects()
+        for _ in range(count):
+            await call()
+        iterations = selects() - before
+        ran = callbacks.count
+    return iterations / count, ran / count
+
+
+async def _iterations(section: Section, count: int, repeats: int, selects: Callable[[], int]) -> None:
+    lib_iter = section.add(Figure("library: loop iterations per command", "n", target=ITERATIONS_TARGET))
+    lib_cb = section.add(Figure("library: callbacks per command", "n"))
+    bare_iter = section.add(Figure("bare asyncio.Protocol: loop iterations per command", "n"))
+    bare_cb = section.add(Figure("bare asyncio.Protocol: callbacks per command", "n"))
+    async with responder_fleet(1, 2) as (proc,), connected(proc.ports[:1]) as (robot,):
+        client = await BareClient.open(proc.ports[1])
+        try:
+            for _ in range(min(200, count)):
+                await robot.get_all()
+                await client.get_all()
+            for _ in range(repeats):
+                it, cb = await _count_per_call(robot.get_all, count, selects)
+                lib_iter.values.append(it)
+                lib_cb.values.append(cb)
+                it, cb = await _count_per_call(client.get_all, count, selects)
+                bare_iter.values.append(it)
+                bare_cb.values.append(cb)
+        finally:
+            await client.close()
+
+
+def _run_lean(config: Config) -> list[Section]:
+    lean = Section("lean", LEAN_TITLE)
+    count = config.count(3000, 300)
+    for loop_name, factory in loop_factories().items():
+        if factory is None:
+            lean.notes.append(UVLOOP_MISSING)
+            continue
+        progress(f"library vs bare, {loop_name}")
+        with asyncio.Runner(loop_factory=factory) as runner:
+            runner.run(_library_vs_bare(lean, loop_name, count, config.repeats))
+    lean.notes.append(
+        "One robot, unpaced: a `python -m bench.responder` process answers two ptys, the library on one "
+        "and the bare `asyncio.Protocol` client (bench/bare.py, pyserial-asyncio-fast, the same GET_ALL "
+        "exchange with no parser, queue or decoding) on the other, both open on one loop and measured in "
+        f"{SLICES} alternating slices per repeat; ratio per repeat. Issue 9 target: library <= 1.3x bare "
+        "on the default loop."
+    )
+    iterations = Section("iterations", ITER_TITLE)
+    progress("loop iterations and callbacks per command")
+    loop, selector = counting_loop()
+    with asyncio.Runner(loop_factory=lambda: loop) as runner:
+        runner.run(_iterations(iterations, config.count(2000, 200), config.repeats, lambda: selector.selects))
+    iterations.notes.append(
+        "Iterations = `select()` calls of the loop's selector per command; callbacks = `asyncio.Handle`s "
+        "run per command (task steps, reader, future and timer callbacks), counted by wrapping "
+        "`asyncio.events.Handle._run` in the bench. Same peer and clients as the CPU rows above, on a "
+        "default selector loop (uvloop's cannot be counted this way). The bare client takes 2: the read "
+        "that completes its future, and the task step that resumes the caller."
+    )
+    return [lean, iterations]
 
 
 async def _measure(config: Config) -> Section:
     section = Section(KEY, TITLE)
+    progress("library and bare against the project's emulator")
     count = config.count(3000, 200)
     async with emulator_fleet(1) as procs:
         port = procs[0].ports[0]
@@ -113,5 +206,6 @@ async def _per_command(
                 figure.values.append((time.process_time() - start) / count * 1e6)
 
 
-def run(config: Config) -> Section:
-    return asyncio.run(_measure(config))
+def run(config: Config) -> list[Section]:
+    sections = _run_lean(config)
+    return [*sections, asyncio.run(_measure(config))]

@@ -1,46 +1,152 @@
-"""(d) Fleet scaling: many robots on one event loop, emulators in other processes.
+"""(d) Fleet scaling: many robots on one event loop, their peers in other processes.
 
-Every robot runs GET_ALL back to back for a fixed window; per-robot rate = its commands / window. The
-scaling figure is the *slowest* robot's rate over the single-robot rate of the same mode, measured in
-the same run (target: every robot >= 0.9 of its single-robot paced rate).
+Headline (section "fleet"): 1, 10, 25, 50 and 100 robots against the cheap paced responder
+(``python -m bench.responder --baud 38400``, 25 active robots per process, so 100 robots use 4), the
+library (``Robot.get_all``) and a bare ``asyncio.Protocol`` client (bench/bare.py) doing the same
+exchange, both connected to the same responder processes (each process serves a library half and a bare
+half of its ptys) and measured in alternating windows of the same run. Every robot runs GET_ALL back to
+back for the window; per-robot rate = its commands / window. The scaling figure is the *slowest* robot's
+rate over the solo rate (1 robot, same client kind, same run); issue 9's target is the library's share
+>= 0.95 of the bare client's share, and library client CPU per command <= 1.3x the bare client's.
+
+``--only fleet-emulator``: the earlier rows against the project's own emulator, paced and unpaced.
 """
 
 from __future__ import annotations
 
 import asyncio
+import math
 import statistics
 import time
+from collections.abc import Awaitable, Callable, Sequence
 
-from scribbler_aio import Robot, RobotOptions
+from scribbler_aio import RobotOptions
 
-from ._common import BAUD, OPTIONS, Config, Figure, Section, connected, emulator_fleet, progress
+from ._common import (
+    BAUD,
+    BYTE_TIME,
+    OPTIONS,
+    PACKET,
+    SENSOR_BLOCK,
+    Config,
+    EmulatorProcess,
+    Figure,
+    Section,
+    connected,
+    emulator_fleet,
+    progress,
+    responder_fleet,
+)
+from .bare import BareClient
 
 KEY = "fleet"
-TITLE = "(d) fleet scaling on one loop (GET_ALL back to back)"
+TITLE = "(d) fleet on one loop, paced responder: library vs bare (GET_ALL back to back)"
+EMULATOR_KEY = "fleet-emulator"
+EMULATOR_TITLE = "(d) fleet scaling on one loop, project emulator (GET_ALL back to back)"
+SIZES = (1, 10, 25, 50, 100)
+QUICK_SIZES = (1, 4)
+PER_PROCESS = 25  # active robots per responder process
+SHARE_TARGET = ">= 0.95"
+CPU_TARGET = "<= 1.3"
+WIRE_LIMIT = 1 / ((PACKET + SENSOR_BLOCK) * BYTE_TIME)  # the responder's pacing: 192 GET_ALL/s
 
 
-async def _window(robots: list[Robot], seconds: float) -> list[float]:
+async def _window(calls: Sequence[Callable[[], Awaitable[object]]], seconds: float) -> list[float]:
+    """Every ``call`` awaited back to back by its own task for ``seconds``; per-call rates."""
     loop = asyncio.get_running_loop()
     go = asyncio.Event()
 
-    async def drive(robot: Robot) -> int:
+    async def drive(call: Callable[[], Awaitable[object]]) -> int:
         await go.wait()
         stop_at = loop.time() + seconds
         done = 0
         while loop.time() < stop_at:
-            await robot.get_all()
+            await call()
             done += 1
         return done
 
-    tasks = [asyncio.create_task(drive(r)) for r in robots]
+    tasks = [asyncio.create_task(drive(c)) for c in calls]
     await asyncio.sleep(0)
     go.set()
     counts = await asyncio.gather(*tasks)
     return [c / seconds for c in counts]
 
 
-async def _measure(config: Config) -> Section:
+class _Kind:
+    """The figures of one client kind (library or bare) at one fleet size."""
+
+    def __init__(self, section: Section, prefix: str, label: str) -> None:
+        self.label = label
+        self.per_robot = section.add(Figure(f"{prefix}: {label}: median per-robot rate", "cmd/s", digits=4))
+        self.slowest = section.add(Figure(f"{prefix}: {label}: slowest robot / solo rate", "ratio"))
+        self.cpu = section.add(Figure(f"{prefix}: {label}: client CPU per command", "us"))
+        self.peer_cpu = section.add(Figure(f"{prefix}: {label}: responders' CPU per command", "us"))
+        self.slowest_rates: list[float] = []
+
+    async def window(
+        self, calls: Sequence[Callable[[], Awaitable[object]]], procs: list[EmulatorProcess], seconds: float
+    ) -> None:
+        cpu0 = time.process_time()
+        peer0 = sum(p.cpu_seconds() for p in procs)
+        rates = await _window(calls, seconds)
+        commands = sum(rates) * seconds
+        self.cpu.values.append((time.process_time() - cpu0) / commands * 1e6)
+        self.peer_cpu.values.append((sum(p.cpu_seconds() for p in procs) - peer0) / commands * 1e6)
+        self.per_robot.values.append(statistics.median(rates))
+        self.slowest_rates.append(min(rates))
+
+
+async def _measure_responders(config: Config) -> Section:
     section = Section(KEY, TITLE)
+    sizes = QUICK_SIZES if config.quick else SIZES
+    seconds = 0.5 if config.quick else 2.0
+    solo: dict[str, float] = {}
+    for n in sizes:
+        progress(f"fleet: {n} paced robots, library and bare")
+        prefix = f"{n} robots"
+        library = _Kind(section, prefix, "library")
+        bare = _Kind(section, prefix, "bare")
+        share = section.add(Figure(f"{prefix}: library share / bare share", "ratio", target=SHARE_TARGET))
+        cpu = section.add(Figure(f"{prefix}: library / bare client CPU", "ratio", target=CPU_TARGET))
+        processes = math.ceil(n / PER_PROCESS)
+        per = math.ceil(n / processes)
+        async with responder_fleet(processes, 2 * per, baud=BAUD) as procs:
+            lib_ports = [port for proc in procs for port in proc.ports[:per]][:n]
+            bare_ports = [port for proc in procs for port in proc.ports[per:]][:n]
+            async with connected(lib_ports) as robots:
+                clients = await asyncio.gather(*(BareClient.open(port) for port in bare_ports))
+                try:
+                    lib_calls = [r.get_all for r in robots]
+                    bare_calls = [c.get_all for c in clients]
+                    await _window(lib_calls, 0.2)  # warm-up
+                    await _window(bare_calls, 0.2)
+                    for i in range(config.repeats):
+                        # alternate which goes first, so a drift in the machine's load hits both alike
+                        order = [(library, lib_calls), (bare, bare_calls)]
+                        for kind, calls in order[:: -1 if i % 2 else 1]:
+                            await kind.window(calls, procs, seconds)
+                finally:
+                    await asyncio.gather(*(c.close() for c in clients))
+        for kind in (library, bare):
+            if n == sizes[0]:
+                solo[kind.label] = kind.per_robot.median  # the solo rate of this kind, measured first
+            kind.slowest.values[:] = [r / solo[kind.label] for r in kind.slowest_rates]
+        share.values[:] = [a / b for a, b in zip(library.slowest.values, bare.slowest.values, strict=True)]
+        cpu.values[:] = [a / b for a, b in zip(library.cpu.values, bare.cpu.values, strict=True)]
+    section.notes.append(
+        f"Responder pacing: a reply leaves (9 + 11) x 10 bits / 38400 baud = 5.21 ms after the packet's "
+        f"last byte (a Scribbler 2's echo then the body), so one robot tops out at {WIRE_LIMIT:.0f}/s. "
+        f"{PER_PROCESS} active robots per responder process (100 robots: 4 processes), all robots of a "
+        "kind on the one client loop (default asyncio loop); the library and bare windows alternate. "
+        "Solo = the 1-robot median rate of the same kind in this run; share = slowest robot / solo; "
+        "ratios per repeat (paired windows). CPU rows: client process time, and the responder processes' "
+        "time (/proc/PID/task/*/schedstat), per command completed in the window."
+    )
+    return section
+
+
+async def _measure_emulators(config: Config) -> Section:
+    section = Section(EMULATOR_KEY, EMULATOR_TITLE)
     sizes = (1, 4) if config.quick else (1, 10, 50, 100)
     runs: list[tuple[bool, str, RobotOptions]] = [(True, "", OPTIONS), (False, "", OPTIONS)]
     for paced, suffix, options in runs:
@@ -63,11 +169,11 @@ async def _measure(config: Config) -> Section:
             async with emulator_fleet(n, baud=BAUD if paced else None) as procs:
                 ports = [p for proc in procs for p in proc.ports]
                 async with connected(ports, options) as robots:
-                    await _window(robots, 0.2)  # warm-up
+                    await _window([r.get_all for r in robots], 0.2)  # warm-up
                     for _ in range(config.repeats):
                         cpu0 = time.process_time()
                         emu0 = sum(proc.cpu_seconds() for proc in procs)
-                        rates = await _window(robots, seconds)
+                        rates = await _window([r.get_all for r in robots], seconds)
                         commands = sum(rates) * seconds
                         client_cpu.values.append((time.process_time() - cpu0) / commands * 1e6)
                         emu_cpu.values.append(
@@ -82,7 +188,7 @@ async def _measure(config: Config) -> Section:
             worst.values[:] = [v / single for v in worst.values]
     section.notes.append(
         "The CPU rows say where the machine's 2 cores go: client process time and the emulator processes' "
-        "time (/proc/PID/stat, 10 ms ticks) per command completed in the window. "
+        "time (/proc/PID/task/*/schedstat) per command completed in the window. "
         "Emulators: 25 per helper process (`python -m bench.emulators`), so 100 robots use 4 processes; "
         "the client (all robots on one asyncio loop) and the emulators share the machine's cores."
     )
@@ -90,4 +196,10 @@ async def _measure(config: Config) -> Section:
 
 
 def run(config: Config) -> Section:
-    return asyncio.run(_measure(config))
+    return asyncio.run(_measure_responders(config))
+
+
+def run_emulators(config: Config) -> Section:
+    """The earlier fleet rows, against the project's emulator (not in the default suite: its ~146 us of
+    CPU per paced command saturates two cores long before the client does)."""
+    return asyncio.run(_measure_emulators(config))

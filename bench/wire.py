@@ -10,7 +10,8 @@ Theoretical time of one exchange, from the bytes on the wire at 10 bits per byte
 
 Efficiency = achieved commands/s (awaited one after another) / theoretical commands/s. Added latency =
 each command's latency (call to return) minus its wire time. The bare rows run the same exchange with a
-bare ``asyncio.Protocol`` on the same transport: the rig's own floor (pty hops, process wake-ups).
+bare ``asyncio.Protocol`` on the same transport (bench/bare.py), on the same port in the same run: the
+rig's own floor (pty hops, process wake-ups), for rates and latencies alike.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import time
+from collections.abc import Awaitable, Callable
 
 from ._common import (
     BAUD,
@@ -32,7 +34,7 @@ from ._common import (
     has_option,
     percentile,
 )
-from .cpu import bare_exchanges
+from .bare import BareClient
 
 KEY = "wire"
 TITLE = "(c) wire efficiency and (e) added latency, 38400-baud-paced emulator"
@@ -43,6 +45,17 @@ LABEL = {"scribbler": "S1", "scribbler2": "S2"}
 
 def wire_time(robot: str) -> float:
     return WIRE_BYTES[robot] * BYTE_TIME
+
+
+async def _timed(call: Callable[[], Awaitable[object]], count: int, wire: float) -> tuple[float, list[float]]:
+    """``count`` calls awaited one after another: (commands/s, each one's added latency in ms)."""
+    added: list[float] = []
+    start = time.perf_counter()
+    for _ in range(count):
+        t0 = time.perf_counter()
+        await call()
+        added.append((time.perf_counter() - t0 - wire) * 1e3)
+    return count / (time.perf_counter() - start), added
 
 
 async def _measure(config: Config, latency: Section) -> Section:
@@ -69,20 +82,26 @@ async def _measure(config: Config, latency: Section) -> Section:
                         for _ in range(10):
                             await call()
                         for _ in range(config.repeats):
-                            added: list[float] = []
-                            start = time.perf_counter()
-                            for _ in range(count):
-                                t0 = time.perf_counter()
-                                await call()
-                                added.append((time.perf_counter() - t0 - wire_time(robot)) * 1e3)
-                            rate = count / (time.perf_counter() - start)
+                            rate, added = await _timed(call, count, wire_time(robot))
                             eff.values.append(rate / ideal)
                             p50.values.append(percentile(added, 50))
                             p99.values.append(percentile(added, 99))
-            bare = section.add(Figure(f"{LABEL[robot]} bare asyncio.Protocol: rate / wire limit", "ratio"))
-            for _ in range(config.repeats):
-                _, wall = await bare_exchanges(port, count)
-                bare.values.append(count / wall / ideal)
+            # the floor, same port, same run: what the rig itself (pty hops, process wake-ups) adds
+            label = f"{LABEL[robot]} bare asyncio.Protocol"
+            bare = section.add(Figure(f"{label}: rate / wire limit", "ratio"))
+            bare_p50 = latency.add(Figure(f"{label}: added latency p50", "ms"))
+            bare_p99 = latency.add(Figure(f"{label}: added latency p99", "ms"))
+            client = await BareClient.open(port)
+            try:
+                for _ in range(10):
+                    await client.get_all()
+                for _ in range(config.repeats):
+                    rate, added = await _timed(client.get_all, count, wire_time(robot))
+                    bare.values.append(rate / ideal)
+                    bare_p50.values.append(percentile(added, 50))
+                    bare_p99.values.append(percentile(added, 99))
+            finally:
+                await client.close()
     section.notes.append(
         "Wire limit: S1 = (9 + 11) x 10 bits / 38400 baud = 5.208 ms per command (192.0/s; the hardware "
         "echo overlaps the request); S2 = (9 + 9 + 11) x 10 / 38400 = 7.552 ms (132.4/s)."

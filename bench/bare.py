@@ -1,0 +1,67 @@
+"""The floor every client figure is compared with: a bare ``asyncio.Protocol`` doing the GET_ALL exchange.
+
+Same transport as the library (pyserial-asyncio-fast), same loop, same peer, in the same run; no parser,
+queue, deadline or decoding: it writes the packet and waits for the 20 bytes (9-byte echo + 11-byte
+sensor block), which is the least any client on this transport can do per exchange.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from typing import cast
+
+import serial_asyncio_fast
+
+from scribbler_aio.protocol import commands as cmds
+
+from ._common import PACKET, SENSOR_BLOCK
+
+REPLY = PACKET + SENSOR_BLOCK
+
+
+class _BareProtocol(asyncio.Protocol):
+    """Completes ``waiter`` once ``need`` bytes are in."""
+
+    def __init__(self) -> None:
+        self.buf = bytearray()
+        self.need = REPLY
+        self.waiter: asyncio.Future[None] | None = None
+
+    def data_received(self, data: bytes) -> None:
+        self.buf += data
+        if len(self.buf) >= self.need and self.waiter is not None and not self.waiter.done():
+            self.waiter.set_result(None)
+
+
+class BareClient:
+    """One port, GET_ALL after GET_ALL: ``await client.get_all()`` mirrors ``Robot.get_all()``."""
+
+    def __init__(
+        self, loop: asyncio.AbstractEventLoop, transport: asyncio.BaseTransport, proto: _BareProtocol
+    ) -> None:
+        self._loop = loop
+        self._transport = cast(asyncio.WriteTransport, transport)
+        self._proto = proto
+        self._packet = cmds.GET_ALL.encode()
+
+    @classmethod
+    async def open(cls, port: str) -> BareClient:
+        loop = asyncio.get_running_loop()
+        transport, proto = await serial_asyncio_fast.create_serial_connection(
+            loop, _BareProtocol, port, baudrate=38400
+        )
+        return cls(loop, transport, cast(_BareProtocol, proto))
+
+    async def get_all(self) -> None:
+        proto = self._proto
+        proto.buf.clear()
+        proto.waiter = self._loop.create_future()
+        self._transport.write(self._packet)
+        await proto.waiter
+
+    async def close(self) -> None:
+        self._transport.close()
+        await asyncio.sleep(0.05)  # let the transport's close callbacks run before the loop moves on
+
+
+__all__ = ["REPLY", "BareClient"]
