@@ -73,7 +73,7 @@ class Link(asyncio.Protocol):
         self._seq = itertools.count()
         self._transport: asyncio.Transport | None = None  # None once the link is lost
         self._opened: asyncio.Transport | None = None  # kept, so close() can wait for the port to close
-        self._read_size: int | None = None
+        self._short_read = 0  # reads shorter than this prove nothing follows them (0: never known)
         self._worker: asyncio.Task[None] | None = None
         self._wakeup: asyncio.Future[None] | None = None
         self._current: Request[Any] | None = None
@@ -88,25 +88,26 @@ class Link(asyncio.Protocol):
         self._made = loop.create_future()
         self._last_rx = loop.time()
         self._byte_time = 10 / options.baudrate  # 8N1
-        self._release_now = options.reply_guard == 0
+        self._reply_timeout = options.reply_timeout
+        self._retries = options.retry_reads
 
     # -- asyncio.Protocol ---------------------------------------------------------------------------
 
     def connection_made(self, transport: asyncio.BaseTransport) -> None:
         assert isinstance(transport, asyncio.Transport)
         self._transport = self._opened = transport
-        self._read_size = read_size_of(transport)
+        size = read_size_of(transport)
+        self._short_read = size if size is not None and self.options.reply_guard == 0 else 0
         self._worker = self._loop.create_task(self._run(), name=f"scribbler-link {self.port}")
         if not self._made.done():
             self._made.set_result(None)
 
     def data_received(self, data: bytes) -> None:
         self.stats.bytes_in += len(data)
-        if self._log.isEnabledFor(TRACE):
+        if _log.isEnabledFor(TRACE):
             self._log.log(TRACE, "<- %s", data.hex(" "))
-        size = self._read_size
-        nothing_follows = self._release_now and size is not None and len(data) < size
-        events = self._state.receive(data, nothing_follows=nothing_follows)
+        # a read shorter than the read size: the kernel had nothing more, so nothing follows (rule 5)
+        events = self._state.receive(data, len(data) < self._short_read)
         if events:
             self._handle(events)
         elif self._state.discarding:
@@ -159,12 +160,12 @@ class Link(asyncio.Protocol):
             lost = self._lost
             raise ConnectionLostError(str(lost) if lost else f"{self.port}: not connected") from lost
         future: asyncio.Future[T] = self._loop.create_future()
-        request = Request(command, args, packet, future, broadcasts_expected=broadcasts_expected)
+        request = Request(command, args, packet, future, False, broadcasts_expected)
         if (
             self._current is None
             and not self._queue
-            and self._recovery is None
             and not self._busy
+            and self._recovery is None
             and not self._out_of_sync
             and not command.resets_robot
         ):
@@ -179,7 +180,7 @@ class Link(asyncio.Protocol):
         self, command: Command[T], *args: ArgValue, priority: Priority = Priority.NORMAL
     ) -> Awaitable[T]:
         """:meth:`request` without a coroutine of its own when no retry applies (the lean path)."""
-        if self.options.retry_reads and command.idempotent:
+        if self._retries and command.idempotent:
             return self.request(command, *args, priority=priority)
         return self.submit(command, *args, priority=priority)
 
@@ -270,34 +271,25 @@ class Link(asyncio.Protocol):
     def _write(self, request: Request[Any]) -> None:
         transport = self._transport
         assert transport is not None
-        command = request.command
         begun = self._state.begin(
-            command,
-            request.args,
-            tag=request,
-            packet=request.packet,
-            broadcasts_expected=request.broadcasts_expected,
+            request.command, request.args, request, request.packet, request.broadcasts_expected
         )
         if begun.expectation is not None:
             self._current = request
-            allowed = (
-                self.options.reply_timeout
-                + begun.busy
-                + (len(begun.packet) + begun.reply_size) * (self._byte_time)
-            )
-            request.allowed = allowed
+            request.allowed = allowed = self._reply_timeout + begun.busy + begun.wire_bytes * self._byte_time
             request.deadline = deadline = self._loop.time() + allowed
             watchdog = self._watchdog
             if watchdog is None or watchdog.when() > deadline:
                 if watchdog is not None:
                     watchdog.cancel()
                 self._watchdog = self._loop.call_at(deadline, self._watch)
-        transport.write(begun.packet)
+        packet = begun.packet
+        transport.write(packet)
         stats = self.stats
         stats.exchanges += 1
-        stats.bytes_out += len(begun.packet)
-        if self._log.isEnabledFor(TRACE):
-            self._log.log(TRACE, "-> %s %s", command.name, begun.packet.hex(" "))
+        stats.bytes_out += len(packet)
+        if _log.isEnabledFor(TRACE):
+            self._log.log(TRACE, "-> %s %s", request.command.name, packet.hex(" "))
         if begun.events:
             self._handle(begun.events)
 
@@ -305,19 +297,18 @@ class Link(asyncio.Protocol):
         for event in events:
             kind = type(event)
             if kind is Completed:
-                assert isinstance(event, Completed)
-                request = event.tag
+                request = event.tag  # type: ignore[union-attr]
                 if request is self._current:
                     self._current = None
                 self.stats.completed += 1
-                if event.sensors and self._on_sensors is not None:
+                if event.sensors and self._on_sensors is not None:  # type: ignore[union-attr]
                     try:
-                        self._on_sensors(event.value)
+                        self._on_sensors(event.value)  # type: ignore[union-attr]
                     except Exception:
                         self._log.exception("sensor listener failed")
                 future = request.future
                 if not future.done():
-                    future.set_result(event.value)
+                    future.set_result(event.value)  # type: ignore[union-attr]
             elif kind is Held:
                 if event.tag is self._current:  # type: ignore[union-attr]
                     self._current = None

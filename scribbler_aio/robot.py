@@ -12,7 +12,7 @@ import dataclasses
 import logging
 from collections.abc import AsyncIterator, Awaitable, Callable
 from types import TracebackType
-from typing import Any, Literal, TypeVar, overload
+from typing import Any, Literal, Protocol, TypeVar, overload
 
 from .arguments import choice as _choice
 from .arguments import read_text16 as _read_text16
@@ -57,6 +57,10 @@ _IR: dict[str, Command[int]] = {"left": cmds.GET_IR_LEFT, "right": cmds.GET_IR_R
 _LINE: dict[str, Command[int]] = {"left": cmds.GET_LINE_LEFT, "right": cmds.GET_LINE_RIGHT}
 
 
+class _Send(Protocol):
+    def __call__(self, command: Command[T], *args: ArgValue, priority: Priority = ...) -> Awaitable[T]: ...
+
+
 class Robot(FlukeMixin):
     """A connected Scribbler. Get one with :func:`connect`; every method is a coroutine.
 
@@ -69,13 +73,9 @@ class Robot(FlukeMixin):
         self.port = port
         self.options = options or RobotOptions()
         self._conn = Session(port, self.options, self._set_up)
+        self._send: _Send = self._conn.send
         self._info: RobotInfo | None = None
         self._name = ""
-
-    def _send(
-        self, command: Command[T], *args: ArgValue, priority: Priority = Priority.NORMAL
-    ) -> Awaitable[T]:
-        return self._conn.send(command, *args, priority=priority)
 
     # -- lifecycle ----------------------------------------------------------------------------------
 

@@ -46,6 +46,8 @@ class Session:
         self._set_up = set_up
         self._link: Link | None = None
         self._state = RobotState.NEW
+        self._sends = False  # self._state.sends, kept as a plain flag for the hot path
+        self._retries = options.retry_reads
         self._ready = asyncio.Event()  # set while READY: calls made while reconnecting wait on it
         self._reinit_task: asyncio.Task[None] | None = None
         self._reconnect_task: asyncio.Task[None] | None = None
@@ -85,6 +87,7 @@ class Session:
         check_transition(self._state, state)
         _log.debug("[%s] %s -> %s", self.port, self._state.name, state.name)
         self._state = state
+        self._sends = state.sends
         if state is RobotState.READY:
             self._ready.set()
         else:
@@ -256,8 +259,10 @@ class Session:
         """Send through the current link; while reconnecting, wait for it first (up to the command's own
         bound). No coroutine of its own on the happy path."""
         link = self._link
-        if link is not None and self._state.sends:
-            return link.send(command, *args, priority=priority)
+        if self._sends and link is not None:
+            if self._retries and command.idempotent:
+                return link.request(command, *args, priority=priority)
+            return link.submit(command, *args, priority=priority)
         return self._send_when_ready(command, args, priority)
 
     async def _send_when_ready(

@@ -184,6 +184,11 @@ def window_size(x_low: int, y_low: int, x_high: int, y_high: int, x_step: int, y
     return Window(x_low, y_low, x_high, y_high, x_step, y_step).size
 
 
+# reads whose replies tell the link state a mode: GET_INFO (a Fluke in front adds its key, protocol.md
+# §2.3) and GET_SERIAL_MEM (the orientation mark at page 0, offset 0)
+_TEACHING_READS = frozenset({"GET_INFO", "GET_SERIAL_MEM"})
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class Command(Generic[T]):
     """One row of the table.
@@ -215,17 +220,30 @@ class Command(Generic[T]):
     # a side effect a caller must know about before sending it (GET_ROBOT_ID resets the robot)
     hazard: str = ""
     summary: str = ""
+    # derived in __post_init__: the packet of a command without arguments, and whether its reply can
+    # change how later replies are read (the link state learns modes from it)
+    _bare_packet: bytes = field(init=False, repr=False, compare=False, default=b"")
+    teaches_modes: bool = field(init=False, repr=False, compare=False, default=False)
+    # every SET answers with the GET_ALL sensor block (protocol.md §2.1): the latest reading
+    updates_sensors: bool = field(init=False, repr=False, compare=False, default=False)
 
-    @property
-    def updates_sensors(self) -> bool:
-        """Every SET answers with the GET_ALL sensor block (protocol.md §2.1)."""
-        return self.reply is SENSOR_BLOCK
+    def __post_init__(self) -> None:
+        if not self.params:
+            packet = bytes([self.opcode])
+            if self.target is Target.ROBOT:
+                packet += bytes(PACKET_SIZE - 1)
+            object.__setattr__(self, "_bare_packet", packet)
+        teaches = self.sets_echo_mode or self.sets_forwardness or self.name in _TEACHING_READS
+        object.__setattr__(self, "teaches_modes", teaches)
+        object.__setattr__(self, "updates_sensors", self.reply is SENSOR_BLOCK)
 
     def encode(self, *args: ArgValue) -> bytes:
         """The request bytes: robot commands NUL padded to 9, Fluke commands exactly as long as needed.
 
         Raises ValueError for a wrong argument count or value, before anything is written.
         """
+        if not args and not self.params:
+            return self._bare_packet
         if len(args) != len(self.params):
             names = ", ".join(p.name for p in self.params) or "no arguments"
             raise ValueError(f"{self.name} takes {names}; got {len(args)} argument(s)")

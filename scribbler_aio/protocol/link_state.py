@@ -106,11 +106,7 @@ class Begun:
     expectation: Expectation | None
     busy: float
     events: list[LinkEvent]
-
-    @property
-    def reply_size(self) -> int:
-        """The longest reply the expectation allows, in bytes (for the wire time of the deadline)."""
-        return 0 if self.expectation is None else self.expectation.max_size
+    wire_bytes: int = 0  # the packet plus the longest reply allowed (for the deadline's wire time)
 
 
 @dataclass(slots=True)
@@ -120,6 +116,17 @@ class _Exchange:
     args: tuple[Any, ...]
     expectation: Expectation
     broadcasts_expected: bool
+
+
+@dataclass(frozen=True, slots=True)
+class _Plan:
+    """What begin() needs for one (command, packet) under the current modes."""
+
+    expectation: Expectation
+    wire_bytes: int
+    busy: float
+    no_reply: bool
+    begun: Begun  # returned as is when the parser gives no early events (the common case)
 
 
 @dataclass(slots=True)
@@ -157,7 +164,8 @@ class LinkState:
         self._held: _HeldReply | None = None
         self._discarding = False
         self._discarded = bytearray()
-        self._expectations: dict[tuple[int, bytes], Expectation] = {}  # for the current modes
+        # for the current modes: (command, packet) -> what begin() needs, computed once
+        self._expectations: dict[tuple[int, bytes], _Plan] = {}
 
     # -- modes ------------------------------------------------------------------------------------
 
@@ -222,6 +230,9 @@ class LinkState:
 
     def expectation(self, command: Command[Any], packet: bytes, args: tuple[Any, ...]) -> Expectation:
         """What the reply to ``packet`` looks like under the current modes."""
+        return self._plan(command, packet, args).expectation
+
+    def _plan(self, command: Command[Any], packet: bytes, args: tuple[Any, ...]) -> _Plan:
         key = (id(command), packet)
         cached = self._expectations.get(key)
         if cached is not None:
@@ -234,14 +245,17 @@ class LinkState:
         made = Expectation(echoes, command.reply.shape, trailer)
         if len(self._expectations) >= 64:  # GET_WINDOW.sized() makes new commands: stay bounded
             self._expectations.clear()
-        self._expectations[key] = made
-        return made
+        no_reply = type(made.shape) is NoReply and not echoes
+        busy = command.device_time(args)
+        wire_bytes = len(packet) + made.max_size
+        begun = Begun(packet, made, busy, _NO_EVENTS, wire_bytes)
+        entry = self._expectations[key] = _Plan(made, wire_bytes, busy, no_reply, begun)
+        return entry
 
     def begin(
         self,
         command: Command[Any],
         args: tuple[Any, ...] = (),
-        *,
         tag: Any = None,
         packet: bytes | None = None,
         broadcasts_expected: bool = False,
@@ -258,21 +272,23 @@ class LinkState:
             raise RuntimeError("begin() while an exchange is under way or the line is being discarded")
         if packet is None:
             packet = command.encode(*args)
-        busy = command.device_time(args)
         if command.resets_robot:
             # SOFT_RESET: the robot reboots mid-echo; what follows is drained by the shell (§4.2)
-            return Begun(packet, None, busy, _NO_EVENTS)
-        expectation = self.expectation(command, packet, args)
-        if type(expectation.shape) is NoReply and not expectation.echoes:
+            return Begun(packet, None, command.device_time(args), _NO_EVENTS)
+        plan = self._expectations.get((id(command), packet)) or self._plan(command, packet, args)
+        if plan.no_reply:
             # a Fluke setting: nothing comes back (protocol.md §3.2); it takes effect before the next
-            self._learn(command, args, None)
-            return Begun(packet, None, busy, [Completed(tag, None)])
+            if command.teaches_modes:
+                self._learn(command, args, None)
+            return Begun(packet, None, plan.busy, [Completed(tag, None)])
+        expectation = plan.expectation
         self._current = _Exchange(tag, command, args, expectation, broadcasts_expected)
         early = self._parser.expect(expectation)
-        events = self._handle(early) if early else _NO_EVENTS
-        return Begun(packet, expectation, busy, events)
+        if not early:
+            return plan.begun
+        return Begun(packet, expectation, plan.busy, self._handle(early), plan.wire_bytes)
 
-    def receive(self, data: bytes, *, nothing_follows: bool = False) -> list[LinkEvent]:
+    def receive(self, data: bytes, nothing_follows: bool = False) -> list[LinkEvent]:
         """Feed bytes read from the wire; returns what they mean. ``nothing_follows``: the shell knows
         no byte was waiting behind these (its read came back shorter than the read size), so a reply
         they complete is released at once instead of held."""
@@ -283,6 +299,13 @@ class LinkState:
         parsed = self._parser.feed(data)
         if not parsed:
             return _NO_EVENTS
+        if nothing_follows and len(parsed) == 1 and self._held is None and not self._parser.buffered:
+            reply = parsed[0]
+            if type(reply) is Reply:
+                # the lean path: one whole reply and nothing behind it: released without a hold
+                out: list[LinkEvent] = []
+                self._reply(reply, out, True)
+                return out
         events = self._handle(parsed)
         held = self._held
         if (
@@ -373,39 +396,41 @@ class LinkState:
                 out += self.release_held()  # the next command's echo arrived intact: nothing followed
         return out
 
-    def _reply(self, reply: Reply, out: list[LinkEvent]) -> None:
-        current, self._current = self._current, None
+    def _reply(self, reply: Reply, out: list[LinkEvent], release: bool = False) -> None:
+        current = self._current
         if current is None:
             return
+        self._current = None
         command = current.command
         try:
-            value = self._decode(command, reply)
-        except ProtocolError as exc:
+            if reply.trailer:
+                self._check_trailer(command, reply)
+            try:
+                value = command.reply.decode(reply.data)
+            except ProtocolError as exc:
+                raise ProtocolError(f"{command.name}: {exc}") from exc
+        except ProtocolError as error:
             reset = self._reset_inside(command, reply, out)
             self.start_discarding()
-            out.append(Failed(current.tag, reset or exc))
+            out.append(Failed(current.tag, reset or error))
             return
-        self._learn(command, current.args, value)
-        if command.reply.shape.max_size:
+        if command.teaches_modes:
+            self._learn(command, current.args, value)
+        if release or not command.reply.shape.max_size:
+            out.append(Completed(current.tag, value, command.updates_sensors))
+        else:
             self._held = _HeldReply(current.tag, command, value)
             out.append(Held(current.tag))
-        else:
-            out.append(Completed(current.tag, value, command.updates_sensors))
 
     @staticmethod
-    def _decode(command: Command[Any], reply: Reply) -> Any:
-        if reply.trailer:
-            trailer = reply.trailer[0]
-            # a Scribbler 1 repeats the first data byte for name, password and data reads (§2.1)
-            if trailer != command.opcode and not (reply.data and trailer == reply.data[0]):
-                raise ProtocolError(
-                    f"{command.name}: echo-mode trailer {reply.trailer.hex()} is neither the command "
-                    "nor the first data byte"
-                )
-        try:
-            return command.reply.decode(reply.data)
-        except ProtocolError as exc:
-            raise ProtocolError(f"{command.name}: {exc}") from exc
+    def _check_trailer(command: Command[Any], reply: Reply) -> None:
+        trailer = reply.trailer[0]
+        # a Scribbler 1 repeats the first data byte for name, password and data reads (§2.1)
+        if trailer != command.opcode and not (reply.data and trailer == reply.data[0]):
+            raise ProtocolError(
+                f"{command.name}: echo-mode trailer {reply.trailer.hex()} is neither the command "
+                "nor the first data byte"
+            )
 
     def _learn(self, command: Command[Any], args: tuple[Any, ...], value: Any) -> None:
         """Modes the reply just proved (before the next command is begun)."""

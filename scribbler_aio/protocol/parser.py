@@ -86,6 +86,7 @@ class ParserState(enum.Enum):
 
 
 _IDLE, _ECHO, _BODY = ParserState.IDLE, ParserState.ECHO, ParserState.BODY
+_NOTHING: list[Event] = []  # never appended to: "no events" without a new list
 
 
 class ReplyParser:
@@ -125,6 +126,8 @@ class ReplyParser:
         self._expect = expectation
         self._echo = b""
         self._state = ParserState.ECHO if expectation.echoes else ParserState.BODY
+        if not self._buf and expectation.echoes:
+            return _NOTHING
         events: list[Event] = []
         self._run(events)
         return events
@@ -142,6 +145,23 @@ class ReplyParser:
         events: list[Event] = []
         if data:
             buf = self._buf
+            if not buf and self._state is _ECHO:
+                # fastest path, same outcome as _run: a whole in-sync reply in one chunk (echo, then a
+                # fixed body, no trailer), nothing before or after it
+                exp = self._expect
+                assert exp is not None
+                first = exp.echoes[0]
+                shape = exp.shape
+                if (
+                    not exp.trailer
+                    and type(shape) is Fixed
+                    and len(data) == len(first) + shape.size
+                    and data.startswith(first)
+                ):
+                    self._expect = None
+                    self._state = _IDLE
+                    events.append(Reply(first, data[len(first) :], b""))
+                    return events
             buf += data
             # fast paths, same outcome as _run: a fixed-size body still incomplete (nothing to check
             # before it is whole), or an echo still an exact prefix of the first candidate
