@@ -61,6 +61,7 @@ def test_protocol_code_imports_no_asyncio() -> None:
     baseline = modules_after("pass", isolated=True)  # the interpreter itself loads e.g. time at startup
     modules = modules_after("import scribbler_aio.protocol", isolated=True)
     assert "scribbler_aio.protocol.parser" in modules  # the import really happened
+    assert "scribbler_aio.protocol.link_state" in modules
     assert "asyncio" not in modules
     assert forbidden_in(modules - baseline) == set()
     ours = {m for m in modules if m.split(".")[0] == "scribbler_aio"}

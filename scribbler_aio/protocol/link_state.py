@@ -3,24 +3,12 @@
 In the spirit of h11's ``Connection`` and asyncpg's ``CoreProtocol``: :class:`LinkState` owns the reply
 parser and every mode that changes how bytes are read (echo mode, whether a Fluke is in front, the
 Fluke's orientation). The I/O shell (``scribbler_aio.link``) calls :meth:`LinkState.begin` right before
-it writes a command, feeds every byte it reads to :meth:`LinkState.receive`, and acts on the events:
-
-- :class:`Completed`: a reply is whole, checked and decoded: hand ``value`` to its caller.
-- :class:`Held`: a reply is whole and decoded, but bytes may still be following it (garbage that landed
-  inside a reply pushes its tail out behind it, and the wire has no checksum). The shell releases it
-  with :meth:`LinkState.release_held` once it knows nothing followed (the read that completed it was
-  shorter than the read size, or a guard time passed); the next command's intact echo, or stray bytes,
-  settle it here first.
-- :class:`Failed`: the exchange (or a held reply) failed with a typed error; ``resync`` says whether
-  the stream may be out of step, so the shell must wait for a quiet line and discard before writing.
-- :class:`ResetHeard`: the robot broadcast its name while connected: it rebooted.
-- :class:`StrayBytes`: bytes that belong to no reply (reported, counted, never returned as data).
-
-Modes change only through this class: a reply to SET_ECHO_MODE sets the echo mode (its own reply
-already follows the new mode), GET_INFO's line says whether a Fluke is in front, SET_FORWARDNESS and
-reading the orientation mark (GET_SERIAL_MEM at page 0, offset 0) set the Fluke's orientation, and
-:meth:`LinkState.assume` states modes known from elsewhere. Each exchange carries an opaque ``tag``
-from the shell (its request), which every event names.
+it writes a command, feeds every byte it reads to :meth:`LinkState.receive`, and acts on the events
+(:mod:`~scribbler_aio.protocol.link_events`). Modes change only through this class: a reply to
+SET_ECHO_MODE sets the echo mode (its own reply already follows the new mode), GET_INFO's line says
+whether a Fluke is in front, SET_FORWARDNESS and reading the orientation mark (GET_SERIAL_MEM at
+page 0, offset 0) set the Fluke's orientation, and :meth:`LinkState.assume` states modes known from
+elsewhere. Each exchange carries an opaque ``tag`` from the shell (its request); every event names it.
 """
 
 from __future__ import annotations
@@ -28,9 +16,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import ProtocolError, RobotResetError, ScribblerError
+from ..errors import ProtocolError, RobotResetError
 from .commands import GET_INFO, GET_SERIAL_MEM, Command, Target
 from .fluke_facts import ORIENTATION_ADDRESS, fluke_forward_from_mark
+from .link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes
 from .models import RobotInfo
 from .parser import Broadcast, Expectation, Garbage, ParserState, Reply, ReplyFailed, ReplyParser
 from .shapes import NoReply
@@ -46,67 +35,6 @@ __all__ = [
     "ResetHeard",
     "StrayBytes",
 ]
-
-
-@dataclass(frozen=True, slots=True)
-class Completed:
-    """The reply to ``tag``'s command, decoded: ``value``. ``sensors`` is True for the GET_ALL sensor
-    block (every SET answers with it), so the shell can keep the latest reading."""
-
-    tag: Any
-    value: Any
-    sensors: bool = False
-
-
-@dataclass(frozen=True, slots=True)
-class Held:
-    """``tag``'s reply is whole and decoded, but not yet proven whole: see the module docstring."""
-
-    tag: Any
-
-
-@dataclass(frozen=True, slots=True)
-class Failed:
-    """``tag``'s command failed with ``error``. With ``resync`` the stream may be out of step."""
-
-    tag: Any
-    error: ScribblerError
-    resync: bool = True
-
-
-@dataclass(frozen=True, slots=True)
-class ResetHeard:
-    """A name broadcast while connected: the robot has just rebooted (protocol.md §4.3). With
-    ``expected`` it came where the robot may still be finishing one (the first command after connect
-    or a reset): not a reset."""
-
-    broadcast: Broadcast
-    expected: bool = False
-
-
-@dataclass(frozen=True, slots=True)
-class StrayBytes:
-    """Bytes that belong to no reply and no broadcast. ``expected`` is True where noise is normal
-    (before the first echo at connect, after a reset), so the shell logs them quietly."""
-
-    data: bytes
-    expected: bool = False
-
-
-LinkEvent = Completed | Held | Failed | ResetHeard | StrayBytes
-
-
-@dataclass(frozen=True, slots=True)
-class Begun:
-    """What :meth:`LinkState.begin` decided: the ``packet`` to write, the ``expectation`` registered
-    for its reply (None when nothing comes back), the device's own ``busy`` seconds before it can
-    answer (a tone's length), and the events the parser gave for bytes it already held."""
-
-    packet: bytes
-    expectation: Expectation | None
-    busy: float
-    events: list[LinkEvent]
-    wire_bytes: int = 0  # the packet plus the longest reply allowed (for the deadline's wire time)
 
 
 @dataclass(slots=True)
@@ -298,6 +226,8 @@ class LinkState:
             return _NO_EVENTS
         parsed = self._parser.feed(data)
         if not parsed:
+            if self._held is not None:
+                return self._handle(parsed)  # the next echo may have just arrived intact
             return _NO_EVENTS
         if nothing_follows and len(parsed) == 1 and self._held is None and not self._parser.buffered:
             reply = parsed[0]

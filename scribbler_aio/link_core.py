@@ -1,0 +1,318 @@
+"""The core of a link: one exchange at a time on the wire, read through the sans-I/O link state.
+
+:class:`LinkCore` holds what the lean path needs: the Protocol callbacks, writing a command with its
+expectation registered first, handling the link state's events (completing the caller's future from
+``data_received``), the reply guard's timing, the one watchdog timer, and failing everything when the
+port goes. :class:`~scribbler_aio.link.Link` adds the queue, its worker, recovery and the public API.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import heapq
+import itertools
+import logging
+from collections.abc import Callable
+from typing import Any
+
+from .errors import CommandTimeoutError, ConnectionLostError, RobotResetError
+from .link_parts import TRACE, LinkStats, PortLogger, Request, with_port
+from .options import RobotOptions
+from .protocol.link_state import Completed, Failed, Held, LinkEvent, LinkState, ResetHeard, StrayBytes
+from .protocol.models import SensorReading
+from .protocol.parser import Broadcast
+from .transport import read_size_of
+
+__all__ = ["LinkCore"]
+
+_log = logging.getLogger("scribbler_aio.link")
+
+
+class LinkCore(asyncio.Protocol):
+    """One robot's wire: the exchange under way, its deadline, and what the replies mean."""
+
+    def __init__(
+        self,
+        port: str,
+        options: RobotOptions,
+        *,
+        on_broadcast: Callable[[Broadcast], None] | None = None,
+        on_sensors: Callable[[SensorReading], None] | None = None,
+        on_lost: Callable[[ConnectionLostError], None] | None = None,
+    ) -> None:
+        self._loop = loop = asyncio.get_running_loop()
+        self.port = port
+        self.options = options
+        self.stats = LinkStats()
+        self._state = LinkState()
+        self._on_broadcast = on_broadcast
+        self._on_sensors = on_sensors
+        self._on_lost = on_lost
+        self._log = self.log = PortLogger(_log, {"port": port})
+        self._queue: list[tuple[int, int, Request[Any]]] = []
+        self._seq = itertools.count()
+        self._transport: asyncio.Transport | None = None  # None once the link is lost
+        self._opened: asyncio.Transport | None = None  # kept, so close() can wait for the port to close
+        self._short_read = 0  # reads shorter than this prove nothing follows them (0: never known)
+        self._worker: asyncio.Task[None] | None = None
+        self._wakeup: asyncio.Future[None] | None = None
+        self._current: Request[Any] | None = None
+        self._watchdog: asyncio.TimerHandle | None = None
+        self._guard: asyncio.Handle | None = None
+        self._recovery: str | None = None  # why the worker must resync before anything else
+        self._out_of_sync = False  # a resync failed: the next command resyncs first
+        self._busy = False  # the worker holds the wire (drain, resync, reset)
+        self._lost: ConnectionLostError | None = None
+        self._closed = loop.create_future()
+        self._port_closed = loop.create_future()
+        self._made = loop.create_future()
+        self._last_rx = loop.time()
+        self._byte_time = 10 / options.baudrate  # 8N1
+        self._reply_timeout = options.reply_timeout
+        self._retries = options.retry_reads
+
+    # -- asyncio.Protocol ---------------------------------------------------------------------------
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        assert isinstance(transport, asyncio.Transport)
+        self._transport = self._opened = transport
+        size = read_size_of(transport)
+        self._short_read = size if size is not None and self.options.reply_guard == 0 else 0
+        self._worker = self._loop.create_task(self._run(), name=f"scribbler-link {self.port}")
+        if not self._made.done():
+            self._made.set_result(None)
+
+    def data_received(self, data: bytes) -> None:
+        self.stats.bytes_in += len(data)
+        if _log.isEnabledFor(TRACE):
+            self._log.log(TRACE, "<- %s", data.hex(" "))
+        # a read shorter than the read size: the kernel had nothing more, so nothing follows (rule 5)
+        events = self._state.receive(data, len(data) < self._short_read)
+        if events:
+            self._handle(events)
+        elif self._state.discarding:
+            self._last_rx = self._loop.time()
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        if not self._port_closed.done():
+            self._port_closed.set_result(None)
+        reason = "link closed" if exc is None else f"connection lost: {exc}"
+        self._fail_everything(ConnectionLostError(f"{self.port}: {reason}"), exc)
+
+    # -- public -------------------------------------------------------------------------------------
+
+    @property
+    def state(self) -> LinkState:
+        """The sans-I/O protocol state (modes, parser): read it; change modes only through its methods."""
+        return self._state
+
+    @property
+    def is_connected(self) -> bool:
+        return self._transport is not None and self._lost is None
+
+    @property
+    def in_sync(self) -> bool:
+        """False after a resync failed (the robot went silent): the next command resyncs first."""
+        return not self._out_of_sync
+
+    @property
+    def pending(self) -> int:
+        """Requests queued or on the wire."""
+        return len(self._queue) + (1 if self._current is not None else 0)
+
+    # -- writing and reading ------------------------------------------------------------------------
+
+    def _write(self, request: Request[Any]) -> None:
+        transport = self._transport
+        assert transport is not None
+        begun = self._state.begin(
+            request.command, request.args, request, request.packet, request.broadcasts_expected
+        )
+        if begun.expectation is not None:
+            self._current = request
+            request.allowed = allowed = self._reply_timeout + begun.busy + begun.wire_bytes * self._byte_time
+            request.deadline = deadline = self._loop.time() + allowed
+            watchdog = self._watchdog
+            if watchdog is None or watchdog.when() > deadline:
+                if watchdog is not None:
+                    watchdog.cancel()
+                self._watchdog = self._loop.call_at(deadline, self._watch)
+        packet = begun.packet
+        transport.write(packet)
+        stats = self.stats
+        stats.exchanges += 1
+        stats.bytes_out += len(packet)
+        if _log.isEnabledFor(TRACE):
+            self._log.log(TRACE, "-> %s %s", request.command.name, packet.hex(" "))
+        if begun.events:
+            self._handle(begun.events)
+
+    def _handle(self, events: list[LinkEvent]) -> None:
+        for event in events:
+            kind = type(event)
+            if kind is Completed:
+                request = event.tag  # type: ignore[union-attr]
+                if request is self._current:
+                    self._current = None
+                self.stats.completed += 1
+                if event.sensors and self._on_sensors is not None:  # type: ignore[union-attr]
+                    try:
+                        self._on_sensors(event.value)  # type: ignore[union-attr]
+                    except Exception:
+                        self._log.exception("sensor listener failed")
+                future = request.future
+                if not future.done():
+                    future.set_result(event.value)  # type: ignore[union-attr]
+            elif kind is Held:
+                if event.tag is self._current:  # type: ignore[union-attr]
+                    self._current = None
+                self._hold()
+            elif kind is Failed:
+                assert isinstance(event, Failed)
+                self._failed(event)
+            elif kind is ResetHeard:
+                assert isinstance(event, ResetHeard)
+                self.stats.broadcasts += 1
+                self._log.debug("broadcast from %r", event.broadcast.name)
+                if event.expected:
+                    continue
+                if self._on_broadcast is not None:
+                    try:
+                        self._on_broadcast(event.broadcast)
+                    except Exception:
+                        self._log.exception("broadcast listener failed")
+            else:
+                assert isinstance(event, StrayBytes)
+                self.stats.garbage_bytes += len(event.data)
+                level = logging.DEBUG if event.expected else logging.WARNING
+                if self._log.isEnabledFor(level):
+                    self._log.log(
+                        level, "ignored %d stray bytes: %s", len(event.data), event.data[:32].hex(" ")
+                    )
+        if self._current is None and (self._queue or self._recovery is not None):
+            self._kick()
+
+    def _failed(self, event: Failed) -> None:
+        request: Request[Any] = event.tag
+        if request is self._current:
+            self._current = None
+        error = event.error
+        if isinstance(error, RobotResetError):
+            self.stats.resets_seen += 1
+        else:
+            self.stats.protocol_errors += 1
+        if event.resync:
+            self._last_rx = self._loop.time()  # the state discards from here: silence counts from now
+            if not request.internal:
+                self._recovery = str(error)
+        else:
+            self._log.warning("%s reply discarded: %s", request.command.name, error)
+        self._settle(request, with_port(self.port, error))
+
+    def _hold(self) -> None:
+        """A reply is whole but may have bytes behind it: release it after the guard."""
+        if self._guard is not None:
+            self._guard.cancel()
+        guard = self.options.reply_guard
+        if guard:
+            self._guard = self._loop.call_later(guard, self._release_held)
+        else:
+            # One event-loop round: the next iteration's reads (bytes already waiting behind the reply)
+            # run before a callback scheduled from there, so stray bytes fail the reply first.
+            self._guard = self._loop.call_soon(self._next_round)
+
+    def _next_round(self) -> None:
+        self._guard = self._loop.call_soon(self._release_held)
+
+    def _release_held(self) -> None:
+        self._guard = None
+        events = self._state.release_held()
+        if events:
+            self._handle(events)
+
+    def _watch(self) -> None:
+        """The watchdog: one timer per link, re-armed for the exchange on the wire."""
+        self._watchdog = None
+        request = self._current
+        if request is None:
+            return
+        if self._loop.time() < request.deadline:
+            self._watchdog = self._loop.call_at(request.deadline, self._watch)
+            return
+        self._current = None
+        self._state.abandon()
+        self.discard_input()
+        self.stats.timeouts += 1
+        name = request.command.name
+        self._settle(
+            request,
+            CommandTimeoutError(f"{self.port}: no complete reply to {name} within {request.allowed:.2f} s"),
+        )
+        if not request.internal:
+            self._recovery = f"{name} timed out"
+        self._kick()
+
+    def _settle(self, request: Request[Any], error: BaseException) -> None:
+        future = request.future
+        if future.done():
+            self._log.debug("%s failed after its caller left: %s", request.command.name, error)
+            return
+        future.set_exception(error)
+        if request.internal:
+            future.exception()  # the resync reads it; never reported as "never retrieved"
+
+    def discard_input(self) -> None:
+        """From now on, bytes read are dropped unparsed until ``state.stop_discarding()``; the line's
+        silence is measured from now (resync and drain)."""
+        self._state.start_discarding()
+        self._last_rx = self._loop.time()
+
+    async def _run(self) -> None:
+        """The worker task: queued work, recovery and resets (``Link``)."""
+        raise NotImplementedError
+
+    def _kick(self) -> None:
+        wakeup = self._wakeup
+        if wakeup is not None and not wakeup.done():
+            wakeup.set_result(None)
+
+    # -- the end ------------------------------------------------------------------------------------
+
+    def _abort(self, exc: BaseException) -> None:
+        if isinstance(exc, ConnectionLostError):
+            lost = exc
+        else:
+            lost = ConnectionLostError(f"{self.port}: link worker failed: {exc!r}")
+            lost.__cause__ = exc
+        transport = self._transport
+        self._fail_everything(lost, None)
+        if transport is not None:
+            transport.abort()
+
+    def _fail_everything(self, error: ConnectionLostError, cause: BaseException | None) -> None:
+        if self._lost is not None:
+            return
+        if cause is not None:
+            error.__cause__ = cause
+        self._lost = error
+        self._transport = None
+        for handle in (self._watchdog, self._guard):
+            if handle is not None:
+                handle.cancel()
+        self._watchdog = self._guard = None
+        self._handle(self._state.release_held())  # that reply was whole and checked; only its guard is cut
+        current, self._current = self._current, None
+        if current is not None:
+            self._settle(current, error)
+        while self._queue:
+            self._settle(heapq.heappop(self._queue)[2], error)
+        worker = self._worker
+        if worker is not None and not worker.done() and worker is not asyncio.current_task():
+            worker.cancel()
+        if not self._closed.done():
+            self._closed.set_result(None)
+        if self._on_lost is not None:
+            try:
+                self._on_lost(error)
+            except Exception:
+                self._log.exception("connection-lost listener failed")

@@ -1,0 +1,57 @@
+"""Request parameters: how a command's arguments are written, and read back by the emulator."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["ArgValue", "Param"]
+
+ArgValue = int | bytes
+
+
+@dataclass(frozen=True, slots=True)
+class Param:
+    """One request argument: ``size`` bytes on the wire, big-endian for integers (protocol.md §3)."""
+
+    name: str
+    size: int = 1
+    maximum: int | None = None
+    raw: bool = False  # a byte string of exactly ``size`` bytes rather than an integer
+    # a byte string preceded by its length in ``size`` bytes (SEND_IR_MESSAGE: n, then n bytes);
+    # ``maximum`` bounds the length. The only variable-length request argument (protocol.md §3.2).
+    counted: bool = False
+
+    def encode(self, value: ArgValue) -> bytes:
+        if self.counted:
+            top = self.maximum if self.maximum is not None else (1 << (8 * self.size)) - 1
+            if not isinstance(value, bytes | bytearray) or len(value) > top:
+                raise ValueError(f"{self.name} must be at most {top} bytes, got {value!r}")
+            return len(value).to_bytes(self.size, "big") + bytes(value)
+        if self.raw:
+            if not isinstance(value, bytes | bytearray) or len(value) != self.size:
+                raise ValueError(f"{self.name} must be {self.size} bytes, got {value!r}")
+            return bytes(value)
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, bool):
+                value = int(value)
+            else:
+                raise ValueError(f"{self.name} must be an int, got {value!r}")
+        top = self.maximum if self.maximum is not None else (1 << (8 * self.size)) - 1
+        if not 0 <= value <= top:
+            raise ValueError(f"{self.name} must be in 0..{top}, got {value}")
+        return value.to_bytes(self.size, "big")
+
+    def wire_size(self, data: bytes) -> int | None:
+        """How many bytes this argument takes, given the bytes from its start (None: not known yet)."""
+        if not self.counted:
+            return self.size
+        if len(data) < self.size:
+            return None
+        return self.size + int.from_bytes(data[: self.size], "big")
+
+    def decode(self, data: bytes) -> ArgValue:
+        if self.counted:
+            return bytes(data[self.size :])
+        if self.raw:
+            return bytes(data)
+        return int.from_bytes(data, "big")

@@ -1,0 +1,320 @@
+"""The sans-I/O link state, without an event loop: begin, feed bytes, read events (protocol/link_state.py).
+
+Replies are built from the command table's own codecs, so the tests speak the wire exactly as the robot
+does. A hypothesis state machine drives random commands, chunkings, modes and faults, and checks that
+every exchange ends exactly once, that a reply is never handed a value it did not carry, and that the
+state stays bounded.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+from hypothesis import settings
+from hypothesis import strategies as st
+from hypothesis.stateful import RuleBasedStateMachine, invariant, precondition, rule
+
+from scribbler_aio.errors import ProtocolError, RobotResetError
+from scribbler_aio.protocol import commands as cmds
+from scribbler_aio.protocol.fluke_facts import ORIENTATION_ADDRESS, SCRIBBLER_FORWARD_MARK
+from scribbler_aio.protocol.link_events import Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes
+from scribbler_aio.protocol.link_state import LinkState
+from scribbler_aio.protocol.models import SensorReading
+from scribbler_aio.protocol.wire import broadcast_frame, fluke_rewrite_motors
+
+READING = SensorReading(ir=(1, 0), light=(1200, 34, 65535), line=(0, 1), stall=0)
+BLOCK = cmds.GET_ALL.reply.encode(READING)
+
+
+def answer(command: cmds.Command[Any], *args: Any, value: Any = READING, trailer: bool = False) -> bytes:
+    """What a robot sends back for ``command``: its echo, then the reply body, then the trailer."""
+    packet = command.encode(*args)
+    body = command.reply.encode(value)
+    return packet + body + (bytes([command.opcode]) if trailer else b"")
+
+
+def completed(events: list[LinkEvent], tag: Any) -> Any:
+    done = [e for e in events if isinstance(e, Completed) and e.tag == tag]
+    assert len(done) == 1, events
+    return done[0].value
+
+
+# -- plain exchanges ----------------------------------------------------------------------------------
+
+
+def test_a_whole_reply_read_with_nothing_behind_it_completes_at_once() -> None:
+    state = LinkState()
+    begun = state.begin(cmds.GET_ALL, (), "a")
+    assert begun.packet == cmds.GET_ALL.encode()
+    assert begun.events == []
+    assert begun.wire_bytes == 9 + 9 + 11
+    assert state.busy
+    events = state.receive(answer(cmds.GET_ALL), nothing_follows=True)
+    assert events == [Completed("a", READING, sensors=True)]
+    assert not state.busy
+    assert state.parser_idle
+
+
+@pytest.mark.parametrize("cut", range(1, 20))
+def test_a_reply_in_two_reads_is_held_until_the_shell_knows_nothing_followed(cut: int) -> None:
+    state = LinkState()
+    state.begin(cmds.GET_ALL, (), "a")
+    raw = answer(cmds.GET_ALL)
+    assert state.receive(raw[:cut]) == []
+    events = state.receive(raw[cut:])  # the shell did not know whether more was waiting
+    assert events == [Held("a")]
+    assert state.holding == "a"
+    assert state.release_held() == [Completed("a", READING, sensors=True)]
+    assert state.holding is None
+
+
+def test_stray_bytes_behind_a_held_reply_fail_it_as_corrupt() -> None:
+    state = LinkState()
+    state.begin(cmds.GET_ALL, (), "a")
+    state.receive(answer(cmds.GET_ALL))
+    events = state.receive(b"\x13\x37")
+    assert [type(e) for e in events] == [Failed, StrayBytes]
+    failed = events[0]
+    assert isinstance(failed, Failed)
+    assert failed.tag == "a"
+    assert isinstance(failed.error, ProtocolError)
+    assert not failed.resync  # the stream is in step: only that reply is doubtful
+    assert state.release_held() == []
+
+
+def test_the_next_echo_arriving_intact_releases_the_held_reply() -> None:
+    state = LinkState()
+    state.begin(cmds.GET_ALL, (), "a")
+    assert state.receive(answer(cmds.GET_ALL)) == [Held("a")]
+    state.begin(cmds.GET_STALL, (), "b")
+    events = state.receive(cmds.GET_STALL.encode())  # its echo, whole and in step
+    assert events == [Completed("a", READING, sensors=True)]
+    assert state.receive(b"\x01", nothing_follows=True) == [Completed("b", 1)]
+
+
+def test_an_echo_mismatch_fails_the_exchange_and_discards_until_the_shell_resyncs() -> None:
+    state = LinkState()
+    state.begin(cmds.GET_ALL, (), "a")
+    events = state.receive(b"\x42" + bytes(8))
+    failed = events[0]  # the rest of that read is reported as stray bytes
+    assert isinstance(failed, Failed)
+    assert failed.resync
+    assert "echo mismatch" in str(failed.error)
+    assert state.discarding
+    assert state.receive(answer(cmds.GET_ALL)) == []  # dropped unparsed
+    assert state.stop_discarding() == answer(cmds.GET_ALL)  # the first bytes dropped, for the log
+    assert state.parser_idle
+    state.begin(cmds.GET_ALL, (), "b")
+    assert completed(state.receive(answer(cmds.GET_ALL), nothing_follows=True), "b") == READING
+
+
+def test_begin_refuses_while_an_exchange_is_under_way_or_the_line_is_discarded() -> None:
+    state = LinkState()
+    state.begin(cmds.GET_ALL, (), "a")
+    with pytest.raises(RuntimeError):
+        state.begin(cmds.GET_STALL, (), "b")
+    assert state.abandon() == "a"
+    assert state.discarding
+    with pytest.raises(RuntimeError):
+        state.begin(cmds.GET_STALL, (), "b")
+    state.stop_discarding()
+    state.begin(cmds.GET_STALL, (), "b")
+
+
+def test_bad_arguments_raise_value_error_and_change_nothing() -> None:
+    state = LinkState()
+    with pytest.raises(ValueError, match="right"):
+        state.begin(cmds.SET_MOTORS, (201, 100), "a")
+    assert not state.busy
+
+
+# -- modes --------------------------------------------------------------------------------------------
+
+
+def test_set_echo_mode_reply_follows_the_new_mode_and_later_replies_carry_a_trailer() -> None:
+    state = LinkState()
+    state.begin(cmds.SET_ECHO_MODE, (1,), "on")
+    events = state.receive(answer(cmds.SET_ECHO_MODE, 1, trailer=True), nothing_follows=True)
+    assert completed(events, "on") == READING
+    assert state.echo_mode
+    state.begin(cmds.GET_ALL, (), "a")
+    assert state.receive(answer(cmds.GET_ALL), nothing_follows=True) == []  # waits for the trailer
+    assert completed(state.receive(bytes([cmds.GET_ALL.opcode]), nothing_follows=True), "a") == READING
+
+
+def test_a_wrong_echo_mode_trailer_is_a_protocol_error() -> None:
+    state = LinkState()
+    state.assume(echo_mode=True)
+    state.begin(cmds.GET_ALL, (), "a")
+    events = state.receive(answer(cmds.GET_ALL) + b"\x99", nothing_follows=True)
+    assert isinstance(events[0], Failed)
+    assert "trailer" in str(events[0].error)
+
+
+def test_get_info_tells_the_state_whether_a_fluke_is_in_front() -> None:
+    state = LinkState()
+    assert not state.via_fluke
+    state.begin(cmds.GET_INFO, (), "i")
+    line = "fluke:2.9.1,Robot-Version:2.6.2,Robot:Scribbler,Mode:Serial"
+    completed(state.receive(cmds.GET_INFO.reply.encode(line), nothing_follows=True), "i")
+    assert state.via_fluke
+    assert state.fluke_forward is None  # not known yet: either SET_MOTORS echo is accepted
+    sent = cmds.SET_MOTORS.encode(150, 60)
+    state.begin(cmds.SET_MOTORS, (150, 60), "m")
+    completed(state.receive(fluke_rewrite_motors(sent) + BLOCK, nothing_follows=True), "m")
+
+
+def test_the_orientation_mark_and_set_forwardness_make_the_set_motors_echo_exact() -> None:
+    state = LinkState()
+    state.assume(via_fluke=True)
+    state.begin(cmds.GET_SERIAL_MEM, ORIENTATION_ADDRESS, "mark")
+    events = state.receive(bytes([SCRIBBLER_FORWARD_MARK]), nothing_follows=True)
+    assert completed(events, "mark") == SCRIBBLER_FORWARD_MARK
+    assert state.fluke_forward is False
+    sent = cmds.SET_MOTORS.encode(150, 60)
+    state.begin(cmds.SET_MOTORS, (150, 60), "m")
+    events = state.receive(fluke_rewrite_motors(sent) + BLOCK, nothing_follows=True)
+    assert isinstance(events[0], Failed)  # scribbler-forward: a rewritten echo is a desync
+    state.stop_discarding()
+    begun = state.begin(cmds.SET_FORWARDNESS, (1,), "fwd")  # the Fluke answers nothing
+    assert begun.expectation is None
+    assert begun.events == [Completed("fwd", None)]
+    assert state.fluke_forward is True
+    state.begin(cmds.SET_MOTORS, (150, 60), "m2")
+    completed(state.receive(fluke_rewrite_motors(sent) + BLOCK, nothing_follows=True), "m2")
+
+
+# -- resets -------------------------------------------------------------------------------------------
+
+
+def test_a_broadcast_during_a_command_means_the_robot_reset() -> None:
+    state = LinkState()
+    state.begin(cmds.GET_ALL, (), "a")
+    events = state.receive(broadcast_frame(b"Scribby"))
+    assert [type(e) for e in events] == [Failed, ResetHeard]
+    failed, heard = events
+    assert isinstance(failed, Failed)
+    assert isinstance(failed.error, RobotResetError)
+    assert isinstance(heard, ResetHeard)
+    assert heard.broadcast.name == "Scribby"
+    assert not heard.expected
+
+
+def test_a_broadcast_where_one_may_still_be_finishing_is_no_reset() -> None:
+    state = LinkState()
+    state.begin(cmds.SET_ECHO_MODE, (0,), "first", broadcasts_expected=True)
+    events = state.receive(broadcast_frame(b"Scribby") + answer(cmds.SET_ECHO_MODE, 0), nothing_follows=True)
+    assert [type(e) for e in events] == [ResetHeard, Completed]
+    assert isinstance(events[0], ResetHeard)
+    assert events[0].expected
+
+
+def test_a_broadcast_in_place_of_the_reply_data_is_a_reset_even_cut_short() -> None:
+    state = LinkState()
+    state.begin(cmds.GET_ALL, (), "a")
+    frame = broadcast_frame(b"Midway")
+    events = state.receive(cmds.GET_ALL.encode() + frame[:11])  # the body reader took 11 of its 14
+    kinds = [type(e) for e in events]
+    assert ResetHeard in kinds
+    failure = next(e for e in events if isinstance(e, Failed))
+    assert isinstance(failure.error, RobotResetError)
+    heard = next(e for e in events if isinstance(e, ResetHeard))
+    assert heard.broadcast.name == "Midway"
+
+
+# -- a state machine ----------------------------------------------------------------------------------
+
+COMMANDS: list[tuple[cmds.Command[Any], tuple[Any, ...], Any]] = [
+    (cmds.GET_ALL, (), READING),
+    (cmds.GET_STALL, (), 1),
+    (cmds.GET_LIGHT_ALL, (), (1, 2, 3)),
+    (cmds.GET_NAME1, (), b"Scribby\x00"),
+    (cmds.SET_MOTORS, (150, 50), READING),
+    (cmds.SET_LED_ALL, (1, 0, 1), READING),
+]
+
+
+class LinkStateMachine(RuleBasedStateMachine):
+    """Random exchanges, chunkings and faults against one LinkState."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.state = LinkState()
+        self.tag = 0
+        self.outcomes: dict[int, list[LinkEvent]] = {}
+        self.expected: dict[int, Any] = {}
+        self.faulted: set[int] = set()
+        self.pending: bytes = b""
+        self.current: int | None = None
+
+    def _take(self, events: list[LinkEvent]) -> None:
+        for event in events:
+            if isinstance(event, Completed | Failed | Held):
+                self.outcomes.setdefault(event.tag, []).append(event)
+            if isinstance(event, Completed | Failed) and event.tag == self.current:
+                self.current = None
+            if isinstance(event, Held) and event.tag == self.current:
+                self.current = None
+            if isinstance(event, Failed) and event.resync:
+                self.state.stop_discarding()  # the shell waits for a quiet line, then discards
+                self.pending = b""
+
+    @precondition(lambda self: self.current is None and not self.state.discarding)
+    @rule(which=st.integers(0, len(COMMANDS) - 1), fault=st.sampled_from(["none", "none", "garbage", "cut"]))
+    def begin(self, which: int, fault: str) -> None:
+        command, args, value = COMMANDS[which]
+        self.tag += 1
+        tag = self.tag
+        self.current = tag
+        begun = self.state.begin(command, args, tag)
+        self._take(begun.events)
+        raw = answer(command, *args, value=value)
+        if fault == "garbage":
+            at = len(raw) // 2
+            raw = raw[:at] + b"\xee" + raw[at:]
+            self.faulted.add(tag)
+        elif fault == "cut":
+            raw = raw[:-3]
+            self.faulted.add(tag)
+        self.expected[tag] = value
+        self.pending += raw
+
+    @precondition(lambda self: bool(self.pending))
+    @rule(size=st.integers(1, 25), short=st.booleans())
+    def feed(self, size: int, short: bool) -> None:
+        chunk, self.pending = self.pending[:size], self.pending[size:]
+        self._take(self.state.receive(chunk, nothing_follows=short and not self.pending))
+
+    @precondition(lambda self: not self.pending)
+    @rule()
+    def release(self) -> None:
+        """The shell releases a held reply only once nothing was waiting behind it."""
+        self._take(self.state.release_held())
+
+    @precondition(lambda self: self.current is not None and not self.pending)
+    @rule()
+    def deadline(self) -> None:
+        tag = self.state.abandon()
+        assert tag == self.current
+        self.outcomes.setdefault(tag, []).append(Failed(tag, ProtocolError("deadline")))
+        self.current = None
+        self.state.stop_discarding()
+
+    @invariant()
+    def every_value_is_the_one_sent(self) -> None:
+        for tag, events in self.outcomes.items():
+            final = [e for e in events if isinstance(e, Completed | Failed)]
+            assert len(final) <= 1, events  # an exchange ends once
+            for event in final:
+                if isinstance(event, Completed):
+                    assert tag not in self.faulted, f"a faulted reply was returned: {event}"
+                    assert event.value == self.expected[tag]
+
+    @invariant()
+    def bounded(self) -> None:
+        assert self.state.buffered <= 64
+
+
+LinkStateMachine.TestCase.settings = settings(max_examples=150, stateful_step_count=40, deadline=None)
+test_link_state_machine = LinkStateMachine.TestCase
