@@ -21,6 +21,7 @@ from .errors import (
     RobotResetError,
     ScribblerError,
 )
+from .lifecycle import RobotState
 from .options import RobotOptions
 from .protocol import commands
 from .protocol.models import Announcement, BinarySensors, RobotInfo, SensorReading
@@ -98,6 +99,7 @@ __all__ = [
     "RobotNotFoundError",
     "RobotOptions",
     "RobotResult",
+    "RobotState",
     "ScribblerError",
     "SensorReading",
     "__version__",

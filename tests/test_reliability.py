@@ -203,6 +203,52 @@ async def test_reconnect_brings_the_same_robot_back_reinitialised() -> None:
         assert bot.stats.exchanges > bot.link.stats.exchanges
 
 
+async def test_a_call_made_while_reconnecting_waits_for_the_reconnect() -> None:
+    options = dataclasses.replace(FAST, reconnect=True, reconnect_initial=0.2, reply_timeout=3.0)
+    async with rig(tcp=True, options=options) as (bot, emu):
+        emu.faults.once(Fault(FaultKind.HANG_UP))
+        with pytest.raises(ConnectionLostError):
+            await bot.get_all()
+        assert bot.state is scribbler_aio.RobotState.RECONNECTING
+        async with asyncio.timeout(options.reply_timeout + 1.0):
+            assert await bot.get_all() == SENSORS  # waited for the reconnect, then went out
+        assert bot.state is scribbler_aio.RobotState.READY
+
+
+async def test_a_call_made_while_reconnecting_fails_after_its_own_bound() -> None:
+    options = dataclasses.replace(
+        FAST, reconnect=True, reconnect_initial=2.0, reconnect_max=2.0, reply_timeout=0.3
+    )
+    async with rig(tcp=True, options=options) as (bot, emu):
+        emu.faults.once(Fault(FaultKind.HANG_UP))
+        with pytest.raises(ConnectionLostError):
+            await bot.get_all()
+        loop = asyncio.get_running_loop()
+        start = loop.time()
+        with pytest.raises(ConnectionLostError, match="still reconnecting"):
+            await bot.get_all()
+        assert loop.time() - start < options.reply_timeout + 1.0
+        await wait_for(lambda: bot.state is scribbler_aio.RobotState.READY, timeout=10)
+        assert await bot.get_all() == SENSORS
+
+
+async def test_keepalive_declares_a_silent_link_dead_and_reconnect_brings_it_back() -> None:
+    options = dataclasses.replace(
+        FAST, keepalive_interval=0.1, reply_timeout=0.2, reconnect=True, reconnect_initial=0.05
+    )
+    async with rig(tcp=True, options=options) as (bot, emu):
+        events: list[object] = []
+        bot.subscribe(events.append)
+        emu.faults.once(Fault(FaultKind.SILENT))
+        await wait_for(lambda: any(isinstance(e, ConnectionLost) for e in events), timeout=10)
+        lost = next(e for e in events if isinstance(e, ConnectionLost))
+        assert "keepalive" in str(lost.error)
+        assert not lost.final
+        emu.faults.clear()  # the robot talks again: the reopened port gets answers
+        await wait_for(lambda: any(isinstance(e, Reconnected) for e in events), timeout=10)
+        assert await bot.get_all() == SENSORS
+
+
 async def test_reconnect_gives_up_after_its_attempts() -> None:
     options = dataclasses.replace(
         FAST, reconnect=True, reconnect_initial=0.02, reconnect_max=0.05, reconnect_attempts=2
