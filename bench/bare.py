@@ -1,6 +1,7 @@
 """The floor every client figure is compared with: a bare ``asyncio.Protocol`` doing the GET_ALL exchange.
 
-Same transport as the library (pyserial-asyncio-fast), same loop, same peer, in the same run; no parser,
+Same transport as the library (``scribbler_aio.transport.open_serial``: pyserial-asyncio-fast's serial
+transport reading with one ``os.read`` per readable event), same loop, same peer, in the same run; no parser,
 queue, deadline or decoding: it writes the packet and waits for the 20 bytes (9-byte echo + 11-byte
 sensor block), which is the least any client on this transport can do per exchange.
 """
@@ -10,9 +11,8 @@ from __future__ import annotations
 import asyncio
 from typing import cast
 
-import serial_asyncio_fast
-
 from scribbler_aio.protocol import commands as cmds
+from scribbler_aio.transport import open_serial
 
 from ._common import PACKET, SENSOR_BLOCK
 
@@ -47,9 +47,7 @@ class BareClient:
     @classmethod
     async def open(cls, port: str) -> BareClient:
         loop = asyncio.get_running_loop()
-        transport, proto = await serial_asyncio_fast.create_serial_connection(
-            loop, _BareProtocol, port, baudrate=38400
-        )
+        transport, proto = await open_serial(port, _BareProtocol, baudrate=38400)
         return cls(loop, transport, cast(_BareProtocol, proto))
 
     async def get_all(self) -> None:

@@ -61,7 +61,7 @@ class Link(LinkCore):
         Raises ValueError for bad arguments and ConnectionLostError once the link is gone, before
         anything is queued or written.
         """
-        packet = command.encode(*args)
+        packet = command.bare_packet if not args and command.bare_packet else command.encode(*args)
         if self._transport is None:
             lost = self._lost
             raise ConnectionLostError(str(lost) if lost else f"{self.port}: not connected") from lost

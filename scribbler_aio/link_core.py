@@ -12,6 +12,7 @@ import asyncio
 import heapq
 import itertools
 import logging
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -44,6 +45,7 @@ class LinkCore(asyncio.Protocol):
         self.port = port
         self.options = options
         self.stats = LinkStats()
+        self.last_sensors: SensorReading | None = None  # the latest sensor block (every SET answers one)
         self._state = LinkState()
         self._on_broadcast = on_broadcast
         self._on_sensors = on_sensors
@@ -58,6 +60,7 @@ class LinkCore(asyncio.Protocol):
         self._wakeup: asyncio.Future[None] | None = None
         self._current: Request[Any] | None = None
         self._watchdog: asyncio.TimerHandle | None = None
+        self._watchdog_at = math.inf  # when it fires
         self._guard: asyncio.Handle | None = None
         self._recovery: str | None = None  # why the worker must resync before anything else
         self._out_of_sync = False  # a resync failed: the next command resyncs first
@@ -89,6 +92,20 @@ class LinkCore(asyncio.Protocol):
         # a read shorter than the read size: the kernel had nothing more, so nothing follows (rule 5)
         events = self._state.receive(data, len(data) < self._short_read)
         if events:
+            if len(events) == 1 and type(event := events[0]) is Completed and event.tag is self._current:
+                # the lean path: the reply to the command on the wire, whole
+                self._current = None
+                self.stats.completed += 1
+                if event.sensors:
+                    self.last_sensors = event.value
+                    if self._on_sensors is not None:
+                        self._sensors_to_listener(event.value)
+                future = event.tag.future  # type: ignore[union-attr]
+                if not future.done():
+                    future.set_result(event.value)
+                if self._queue or self._recovery is not None:
+                    self._kick()
+                return
             self._handle(events)
         elif self._state.discarding:
             self._last_rx = self._loop.time()
@@ -132,11 +149,11 @@ class LinkCore(asyncio.Protocol):
             self._current = request
             request.allowed = allowed = self._reply_timeout + begun.busy + begun.wire_bytes * self._byte_time
             request.deadline = deadline = self._loop.time() + allowed
-            watchdog = self._watchdog
-            if watchdog is None or watchdog.when() > deadline:
-                if watchdog is not None:
-                    watchdog.cancel()
+            if deadline < self._watchdog_at:  # none armed (inf), or armed for later: arm it for this one
+                if self._watchdog is not None:
+                    self._watchdog.cancel()
                 self._watchdog = self._loop.call_at(deadline, self._watch)
+                self._watchdog_at = deadline
         packet = begun.packet
         transport.write(packet)
         stats = self.stats
@@ -155,11 +172,10 @@ class LinkCore(asyncio.Protocol):
                 if request is self._current:
                     self._current = None
                 self.stats.completed += 1
-                if event.sensors and self._on_sensors is not None:  # type: ignore[union-attr]
-                    try:
-                        self._on_sensors(event.value)  # type: ignore[union-attr]
-                    except Exception:
-                        self._log.exception("sensor listener failed")
+                if event.sensors:  # type: ignore[union-attr]
+                    self.last_sensors = event.value  # type: ignore[union-attr]
+                    if self._on_sensors is not None:
+                        self._sensors_to_listener(event.value)  # type: ignore[union-attr]
                 future = request.future
                 if not future.done():
                     future.set_result(event.value)  # type: ignore[union-attr]
@@ -191,6 +207,13 @@ class LinkCore(asyncio.Protocol):
                     )
         if self._current is None and (self._queue or self._recovery is not None):
             self._kick()
+
+    def _sensors_to_listener(self, reading: SensorReading) -> None:
+        assert self._on_sensors is not None
+        try:
+            self._on_sensors(reading)
+        except Exception:
+            self._log.exception("sensor listener failed")
 
     def _failed(self, event: Failed) -> None:
         request: Request[Any] = event.tag
@@ -233,11 +256,13 @@ class LinkCore(asyncio.Protocol):
     def _watch(self) -> None:
         """The watchdog: one timer per link, re-armed for the exchange on the wire."""
         self._watchdog = None
+        self._watchdog_at = math.inf
         request = self._current
         if request is None:
             return
         if self._loop.time() < request.deadline:
             self._watchdog = self._loop.call_at(request.deadline, self._watch)
+            self._watchdog_at = request.deadline
             return
         self._current = None
         self._state.abandon()
@@ -300,6 +325,7 @@ class LinkCore(asyncio.Protocol):
             if handle is not None:
                 handle.cancel()
         self._watchdog = self._guard = None
+        self._watchdog_at = math.inf
         self._handle(self._state.release_held())  # that reply was whole and checked; only its guard is cut
         current, self._current = self._current, None
         if current is not None:

@@ -10,9 +10,9 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import logging
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import AsyncIterator, Callable
 from types import TracebackType
-from typing import Any, Literal, Protocol, TypeVar, overload
+from typing import Any, Literal, TypeVar, overload
 
 from .arguments import choice as _choice
 from .arguments import read_text16 as _read_text16
@@ -57,10 +57,6 @@ _IR: dict[str, Command[int]] = {"left": cmds.GET_IR_LEFT, "right": cmds.GET_IR_R
 _LINE: dict[str, Command[int]] = {"left": cmds.GET_LINE_LEFT, "right": cmds.GET_LINE_RIGHT}
 
 
-class _Send(Protocol):
-    def __call__(self, command: Command[T], *args: ArgValue, priority: Priority = ...) -> Awaitable[T]: ...
-
-
 class Robot(FlukeMixin):
     """A connected Scribbler. Get one with :func:`connect`; every method is a coroutine.
 
@@ -73,7 +69,6 @@ class Robot(FlukeMixin):
         self.port = port
         self.options = options or RobotOptions()
         self._conn = Session(port, self.options, self._set_up)
-        self._send: _Send = self._conn.send
         self._info: RobotInfo | None = None
         self._name = ""
 
@@ -186,7 +181,7 @@ class Robot(FlukeMixin):
     async def execute(self, command: Command[T], *args: ArgValue) -> T:
         """Send any command of the table (``scribbler_aio.protocol.commands``) and return its decoded
         reply, e.g. ``await robot.execute(commands.GET_LIGHT_LEFT)``. Arguments are wire values."""
-        return await self._send(command, *args)
+        return await self._conn.send(command, *args)
 
     # -- motion -------------------------------------------------------------------------------------
 
@@ -213,15 +208,15 @@ class Robot(FlukeMixin):
 
     async def stop(self) -> None:
         """Stop both motors (SET_MOTORS_OFF); overtakes every command still queued."""
-        await self._send(cmds.SET_MOTORS_OFF, priority=Priority.URGENT)
+        await self._conn.send(cmds.SET_MOTORS_OFF, priority=Priority.URGENT)
 
     async def _drive(self, left: float, right: float, seconds: float | None) -> None:
         packet_args = (_wheel_byte(right), _wheel_byte(left))
         if seconds is None:
-            await self._send(cmds.SET_MOTORS, *packet_args)
+            await self._conn.send(cmds.SET_MOTORS, *packet_args)
             return
         try:
-            await self._send(cmds.SET_MOTORS, *packet_args)
+            await self._conn.send(cmds.SET_MOTORS, *packet_args)
             await asyncio.sleep(seconds)
         except BaseException:
             await self._stop_after_motion(raise_errors=False)
@@ -251,39 +246,39 @@ class Robot(FlukeMixin):
                 raise ValueError(f"frequency must be 0..65535 Hz, got {f!r}")
         hz = [round(f) for f in freqs]
         if frequency2 is None:
-            await self._send(cmds.SET_SPEAKER, ms, hz[0])
+            await self._conn.send(cmds.SET_SPEAKER, ms, hz[0])
         else:
-            await self._send(cmds.SET_SPEAKER_2, ms, hz[0], hz[1])
+            await self._conn.send(cmds.SET_SPEAKER_2, ms, hz[0], hz[1])
 
     async def set_led(self, position: LedPosition, on: bool) -> None:
         on_cmd, off_cmd = _choice(_LEDS, position, "position")
-        await self._send(on_cmd if on else off_cmd)
+        await self._conn.send(on_cmd if on else off_cmd)
 
     async def set_leds(self, left: bool, center: bool, right: bool) -> None:
-        await self._send(cmds.SET_LED_ALL, int(bool(left)), int(bool(center)), int(bool(right)))
+        await self._conn.send(cmds.SET_LED_ALL, int(bool(left)), int(bool(center)), int(bool(right)))
 
     async def set_volume(self, on: bool) -> None:
         """Speaker on (SET_LOUD) or off (SET_QUIET); persisted by the robot."""
-        await self._send(cmds.SET_LOUD if on else cmds.SET_QUIET)
+        await self._conn.send(cmds.SET_LOUD if on else cmds.SET_QUIET)
 
     async def set_echo_mode(self, on: bool) -> None:
         """Turn the trailer byte after every reply on or off (persisted). The link follows either way."""
-        await self._send(cmds.SET_ECHO_MODE, int(bool(on)))
+        await self._conn.send(cmds.SET_ECHO_MODE, int(bool(on)))
 
     async def soft_reset(self) -> None:
         """Reboot the robot, wait for it, and set it up again; later commands work as before."""
-        await self._send(cmds.SOFT_RESET)
+        await self._conn.send(cmds.SOFT_RESET)
         await self._conn.set_up_again("soft_reset()")
 
     # -- sensors ------------------------------------------------------------------------------------
 
     async def get_all(self) -> SensorReading:
-        reading = await self._send(cmds.GET_ALL)
+        reading = await self._conn.send(cmds.GET_ALL)
         assert isinstance(reading, SensorReading)
         return reading
 
     async def get_all_binary(self) -> BinarySensors:
-        value = await self._send(cmds.GET_ALL_BINARY)
+        value = await self._conn.send(cmds.GET_ALL_BINARY)
         assert isinstance(value, BinarySensors)
         return value
 
@@ -294,8 +289,8 @@ class Robot(FlukeMixin):
     async def get_light(self, position: Position | None = None) -> int | tuple[int, int, int]:
         """Light sensors, 16 bit, larger = darker: all three, or one of "left", "center", "right"."""
         if position is None:
-            return await self._send(cmds.GET_LIGHT_ALL)
-        return await self._send(_choice(_LIGHT, position, "position"))
+            return await self._conn.send(cmds.GET_LIGHT_ALL)
+        return await self._conn.send(_choice(_LIGHT, position, "position"))
 
     @overload
     async def get_ir(self) -> tuple[int, int]: ...
@@ -304,8 +299,8 @@ class Robot(FlukeMixin):
     async def get_ir(self, side: Side | None = None) -> int | tuple[int, int]:
         """IR obstacle sensors, 1 = no obstacle: both, or "left" / "right"."""
         if side is None:
-            return await self._send(cmds.GET_IR_ALL)
-        return await self._send(_choice(_IR, side, "side"))
+            return await self._conn.send(cmds.GET_IR_ALL)
+        return await self._conn.send(_choice(_IR, side, "side"))
 
     @overload
     async def get_line(self) -> tuple[int, int]: ...
@@ -314,57 +309,57 @@ class Robot(FlukeMixin):
     async def get_line(self, side: Side | None = None) -> int | tuple[int, int]:
         """Line sensors, 1 = dark: both, or "left" / "right"."""
         if side is None:
-            return await self._send(cmds.GET_LINE_ALL)
-        return await self._send(_choice(_LINE, side, "side"))
+            return await self._conn.send(cmds.GET_LINE_ALL)
+        return await self._conn.send(_choice(_LINE, side, "side"))
 
     async def get_stall(self) -> int:
-        return await self._send(cmds.GET_STALL)
+        return await self._conn.send(cmds.GET_STALL)
 
     async def get_state(self) -> tuple[int, int]:
         """``(in_pins, out_pins)``: the robot's input pins 0-7 and output pins 8-15."""
-        return await self._send(cmds.GET_STATE)
+        return await self._conn.send(cmds.GET_STATE)
 
     # -- identity and memory ------------------------------------------------------------------------
 
     async def get_info(self) -> RobotInfo:
-        info = RobotInfo.parse(await self._send(cmds.GET_INFO))
+        info = RobotInfo.parse(await self._conn.send(cmds.GET_INFO))
         self._info = info
         return info
 
     async def get_name(self) -> str:
-        first = await self._send(cmds.GET_NAME1)
-        second = await self._send(cmds.GET_NAME2)
+        first = await self._conn.send(cmds.GET_NAME1)
+        second = await self._conn.send(cmds.GET_NAME2)
         self._name = _read_text16(first + second)
         return self._name
 
     async def set_name(self, name: str) -> None:
         """Store a name of at most 16 printable ASCII characters (persisted)."""
         first, second = _text16(name, "name")
-        await self._send(cmds.SET_NAME1, first)
-        await self._send(cmds.SET_NAME2, second)
+        await self._conn.send(cmds.SET_NAME1, first)
+        await self._conn.send(cmds.SET_NAME2, second)
         self._name = name.rstrip(" ")
 
     async def get_password(self) -> str:
-        first = await self._send(cmds.GET_PASS1)
-        second = await self._send(cmds.GET_PASS2)
+        first = await self._conn.send(cmds.GET_PASS1)
+        second = await self._conn.send(cmds.GET_PASS2)
         return _read_text16(first + second)
 
     async def set_password(self, password: str) -> None:
         first, second = _text16(password, "password")
-        await self._send(cmds.SET_PASS1, first)
-        await self._send(cmds.SET_PASS2, second)
+        await self._conn.send(cmds.SET_PASS1, first)
+        await self._conn.send(cmds.SET_PASS2, second)
 
     async def get_data(self) -> bytes:
         """The 8 bytes of user flash data (bytes 0-3 are the Scribbler 1's motor fudge factors)."""
-        return await self._send(cmds.GET_DATA)
+        return await self._conn.send(cmds.GET_DATA)
 
     async def set_data(self, data: bytes) -> None:
         if not isinstance(data, bytes | bytearray) or len(data) != 8:
             raise ValueError(f"data must be exactly 8 bytes, got {data!r}")
-        await self._send(cmds.SET_DATA, bytes(data))
+        await self._conn.send(cmds.SET_DATA, bytes(data))
 
     async def set_single_data(self, index: int, value: int) -> None:
-        await self._send(cmds.SET_SINGLE_DATA, index, value)
+        await self._conn.send(cmds.SET_SINGLE_DATA, index, value)
 
     def __repr__(self) -> str:
         return f"<Robot {self._name or '?'} on {self.port} ({self._conn.state.value})>"

@@ -11,7 +11,7 @@ from __future__ import annotations
 import asyncio
 import logging
 from collections.abc import Awaitable, Callable
-from typing import TypeVar
+from typing import Protocol, TypeVar
 
 from .errors import CommandTimeoutError, ConnectionLostError, ProtocolError, ScribblerError
 from .events import BroadcastHeard, ConnectionLost, EventHub, Reinitialized
@@ -35,6 +35,10 @@ T = TypeVar("T")
 SetUp = Callable[[Link], Awaitable[None]]
 
 
+class Sender(Protocol):
+    def __call__(self, command: Command[T], *args: ArgValue, priority: Priority = ...) -> Awaitable[T]: ...
+
+
 class Session:
     """One robot's port, from open to close, across reconnects."""
 
@@ -42,12 +46,16 @@ class Session:
         self.port = port
         self.options = options
         self.events = EventHub(options.events_buffer)
-        self.last_sensors: SensorReading | None = None
+        self._last_sensors: SensorReading | None = None  # of links replaced by reconnects
         self._set_up = set_up
         self._link: Link | None = None
         self._state = RobotState.NEW
         self._sends = False  # self._state.sends, kept as a plain flag for the hot path
         self._retries = options.retry_reads
+        # Send through the current link; while reconnecting, wait for it first (up to the command's own
+        # bound). ``send(command, *args, priority=...)`` returns an awaitable; no coroutine of its own
+        # while the robot is ready.
+        self.send: Sender = self._send_checked
         self._ready = asyncio.Event()  # set while READY: calls made while reconnecting wait on it
         self._reinit_task: asyncio.Task[None] | None = None
         self._reconnect_task: asyncio.Task[None] | None = None
@@ -64,6 +72,12 @@ class Session:
     @property
     def link(self) -> Link | None:
         return self._link
+
+    @property
+    def last_sensors(self) -> SensorReading | None:
+        link = self._link
+        reading = link.last_sensors if link is not None else None
+        return reading if reading is not None else self._last_sensors
 
     @property
     def stats(self) -> LinkStats:
@@ -88,6 +102,7 @@ class Session:
         _log.debug("[%s] %s -> %s", self.port, self._state.name, state.name)
         self._state = state
         self._sends = state.sends
+        self._bind_send()
         if state is RobotState.READY:
             self._ready.set()
         else:
@@ -116,6 +131,7 @@ class Session:
         await self._connect_link(fallback=self._state)
         if old is not None and old is not self._link:
             self._retired_stats = self._retired_stats.plus(old.stats)
+            self._last_sensors = old.last_sensors or self._last_sensors
 
     async def _connect_link(self, *, fallback: RobotState) -> None:
         """Open a new link and set the robot up; on any failure the new link is closed again and the
@@ -169,7 +185,6 @@ class Session:
             self.port,
             self.options,
             on_broadcast=self._broadcast_heard,
-            on_sensors=self._sensors_seen,
             on_lost=lost,
         )
         return link
@@ -220,9 +235,6 @@ class Session:
 
     # -- resets -------------------------------------------------------------------------------------
 
-    def _sensors_seen(self, reading: SensorReading) -> None:
-        self.last_sensors = reading
-
     def _broadcast_heard(self, broadcast: Broadcast) -> None:
         # A broadcast while connected means the robot rebooted (protocol.md §4.3): set it up again.
         self.events.publish(BroadcastHeard(self.port, broadcast.name))
@@ -253,11 +265,18 @@ class Session:
 
     # -- sending ------------------------------------------------------------------------------------
 
-    def send(
+    def _bind_send(self) -> None:
+        """Point :attr:`send` at the link itself while commands go straight to it (the lean path: no
+        call of the session's own per command), else at the checking :meth:`_send_checked`."""
+        link = self._link
+        if self._sends and link is not None and not self._retries:
+            self.send = link.submit
+        else:
+            self.send = self._send_checked
+
+    def _send_checked(
         self, command: Command[T], *args: ArgValue, priority: Priority = Priority.NORMAL
     ) -> Awaitable[T]:
-        """Send through the current link; while reconnecting, wait for it first (up to the command's own
-        bound). No coroutine of its own on the happy path."""
         link = self._link
         if self._sends and link is not None:
             if self._retries and command.idempotent:
@@ -281,7 +300,7 @@ class Session:
             raise ScribblerError(f"{self.port}: robot is closed")
         if not state.sends:
             raise ConnectionLostError(f"{self.port}: not connected ({state.value})")
-        return await self.send(command, *args, priority=priority)
+        return await self._send_checked(command, *args, priority=priority)
 
     def submit_now(
         self, command: Command[T], *args: ArgValue, priority: Priority = Priority.URGENT

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import abc
+import struct
 from typing import Generic, TypeVar
 
 from ..errors import ProtocolError
@@ -56,20 +57,30 @@ class ReplyCodec(abc.ABC, Generic[T]):
         return f"{type(self).__name__}({self.shape})"
 
 
+_BLOCK = struct.Struct(">2B3H3B")  # IR left/right, light left/center/right, line left/right, stall
+# SensorReading is frozen; setting its slots through their descriptors skips the frozen __setattr__
+# (the hottest decode of all: every SET and GET_ALL answers with this block)
+_SLOTS = vars(SensorReading)
+_SET_IR, _SET_LIGHT, _SET_LINE, _SET_STALL = (_SLOTS[n].__set__ for n in ("ir", "light", "line", "stall"))
+_new_reading = object.__new__
+
+
 class _SensorBlock(ReplyCodec[SensorReading]):
     shape = Fixed(11)
 
     def decode(self, data: bytes) -> SensorReading:
-        d = data
-        if d[0] > 1 or d[1] > 1 or d[8] > 1 or d[9] > 1 or d[10] > 1:
+        if len(data) != 11:
+            raise ProtocolError(f"a sensor block is 11 bytes, got {len(data)}")
+        ir_l, ir_r, light_l, light_c, light_r, line_l, line_r, stall = _BLOCK.unpack(data)
+        if (ir_l | ir_r | line_l | line_r | stall) > 1:
             # IR, line and stall are 0/1 on both firmwares: anything else is a corrupted block
-            raise ProtocolError(f"sensor block with impossible IR/line/stall values: {bytes(d).hex(' ')}")
-        return SensorReading(
-            ir=(d[0], d[1]),
-            light=((d[2] << 8) | d[3], (d[4] << 8) | d[5], (d[6] << 8) | d[7]),
-            line=(d[8], d[9]),
-            stall=d[10],
-        )
+            raise ProtocolError(f"sensor block with impossible IR/line/stall values: {bytes(data).hex(' ')}")
+        reading: SensorReading = _new_reading(SensorReading)
+        _SET_IR(reading, (ir_l, ir_r))
+        _SET_LIGHT(reading, (light_l, light_c, light_r))
+        _SET_LINE(reading, (line_l, line_r))
+        _SET_STALL(reading, stall)
+        return reading
 
     def encode(self, value: SensorReading) -> bytes:
         out = bytearray(value.ir)

@@ -220,9 +220,9 @@ class Command(Generic[T]):
     # a side effect a caller must know about before sending it (GET_ROBOT_ID resets the robot)
     hazard: str = ""
     summary: str = ""
-    # derived in __post_init__: the packet of a command without arguments, and whether its reply can
-    # change how later replies are read (the link state learns modes from it)
-    _bare_packet: bytes = field(init=False, repr=False, compare=False, default=b"")
+    # derived in __post_init__: the packet of a command without arguments (b"" for one with), and
+    # whether its reply can change how later replies are read (the link state learns modes from it)
+    bare_packet: bytes = field(init=False, repr=False, compare=False, default=b"")
     teaches_modes: bool = field(init=False, repr=False, compare=False, default=False)
     # every SET answers with the GET_ALL sensor block (protocol.md §2.1): the latest reading
     updates_sensors: bool = field(init=False, repr=False, compare=False, default=False)
@@ -232,7 +232,7 @@ class Command(Generic[T]):
             packet = bytes([self.opcode])
             if self.target is Target.ROBOT:
                 packet += bytes(PACKET_SIZE - 1)
-            object.__setattr__(self, "_bare_packet", packet)
+            object.__setattr__(self, "bare_packet", packet)
         teaches = self.sets_echo_mode or self.sets_forwardness or self.name in _TEACHING_READS
         object.__setattr__(self, "teaches_modes", teaches)
         object.__setattr__(self, "updates_sensors", self.reply is SENSOR_BLOCK)
@@ -243,7 +243,7 @@ class Command(Generic[T]):
         Raises ValueError for a wrong argument count or value, before anything is written.
         """
         if not args and not self.params:
-            return self._bare_packet
+            return self.bare_packet
         if len(args) != len(self.params):
             names = ", ".join(p.name for p in self.params) or "no arguments"
             raise ValueError(f"{self.name} takes {names}; got {len(args)} argument(s)")

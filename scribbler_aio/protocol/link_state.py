@@ -72,16 +72,9 @@ class LinkState:
     """One robot link's protocol state. Not thread-safe; one exchange at a time."""
 
     __slots__ = (
-        "_current",
-        "_discarded",
-        "_discarding",
-        "_echo_mode",
-        "_expectations",
-        "_fluke_forward",
-        "_held",
-        "_parser",
-        "_via_fluke",
-    )
+        "_current", "_discarded", "_discarding", "_echo_mode", "_expectations",
+        "_fluke_forward", "_held", "_parser", "_via_fluke",
+    )  # fmt: skip
 
     def __init__(self) -> None:
         self._parser = ReplyParser()
@@ -156,10 +149,6 @@ class LinkState:
 
     # -- an exchange ------------------------------------------------------------------------------
 
-    def expectation(self, command: Command[Any], packet: bytes, args: tuple[Any, ...]) -> Expectation:
-        """What the reply to ``packet`` looks like under the current modes."""
-        return self._plan(command, packet, args).expectation
-
     def _plan(self, command: Command[Any], packet: bytes, args: tuple[Any, ...]) -> _Plan:
         key = (id(command), packet)
         cached = self._expectations.get(key)
@@ -224,6 +213,14 @@ class LinkState:
             if len(self._discarded) < 64:
                 self._discarded += data[: 64 - len(self._discarded)]
             return _NO_EVENTS
+        current = self._current
+        if nothing_follows and current is not None and self._held is None:
+            body = self._parser.take_whole(data)
+            if body is not None:
+                # the lean path: exactly the reply, in step, and nothing behind it: no hold
+                events: list[LinkEvent] = []
+                self._reply(Reply(current.expectation.echoes[0], body, b""), events, True)
+                return events
         parsed = self._parser.feed(data)
         if not parsed:
             if self._held is not None:
@@ -232,7 +229,7 @@ class LinkState:
         if nothing_follows and len(parsed) == 1 and self._held is None and not self._parser.buffered:
             reply = parsed[0]
             if type(reply) is Reply:
-                # the lean path: one whole reply and nothing behind it: released without a hold
+                # one whole reply and nothing behind it (an echo the Fluke rewrote, or several reads)
                 out: list[LinkEvent] = []
                 self._reply(reply, out, True)
                 return out

@@ -141,6 +141,22 @@ class ReplyParser:
         self._state = ParserState.IDLE
         return dropped
 
+    def take_whole(self, data: bytes) -> bytes | None:
+        """The lean path of :meth:`feed`: when ``data`` is exactly the expected echo (the first
+        candidate) and a fixed body with no trailer, and nothing is buffered, consume it and return the
+        body. Otherwise None, and nothing changed: feed the bytes instead."""
+        exp = self._expect
+        if self._buf or self._state is not _ECHO or exp is None or exp.trailer:
+            return None
+        first = exp.echoes[0]
+        shape = exp.shape
+        size = len(first)
+        if type(shape) is not Fixed or len(data) != size + shape.size or not data.startswith(first):
+            return None
+        self._expect = None
+        self._state = _IDLE
+        return data[size:]
+
     def feed(self, data: bytes) -> list[Event]:
         events: list[Event] = []
         if data:
