@@ -82,7 +82,8 @@ class Figure:
             return "-"
         if abs(value) >= 1000:
             return f"{value:,.0f}"
-        return f"{value:.{self.digits}g}" if abs(value) < 1 else f"{value:.{max(self.digits - 2, 1)}f}"
+        digits = self.digits + (1 if self.unit == "ratio" else 0)  # ratios are compared with 1.3, 0.95
+        return f"{value:.{digits}g}" if abs(value) < 1 else f"{value:.{max(digits - 2, 1)}f}"
 
 
 @dataclass(slots=True)

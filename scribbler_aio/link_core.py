@@ -13,6 +13,7 @@ import heapq
 import itertools
 import logging
 import math
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -71,6 +72,9 @@ class LinkCore(asyncio.Protocol):
         self._made = loop.create_future()
         self._last_rx = loop.time()
         self._byte_time = 10 / options.baudrate  # 8N1
+        # the loop's clock; asyncio's own loops read time.monotonic(), so call it without the method
+        default_clock = type(loop).time is asyncio.BaseEventLoop.time
+        self._now: Callable[[], float] = time.monotonic if default_clock else loop.time
         self._reply_timeout = options.reply_timeout
         self._retries = options.retry_reads
 
@@ -148,7 +152,7 @@ class LinkCore(asyncio.Protocol):
         if begun.expectation is not None:
             self._current = request
             request.allowed = allowed = self._reply_timeout + begun.busy + begun.wire_bytes * self._byte_time
-            request.deadline = deadline = self._loop.time() + allowed
+            request.deadline = deadline = self._now() + allowed
             if deadline < self._watchdog_at:  # none armed (inf), or armed for later: arm it for this one
                 if self._watchdog is not None:
                     self._watchdog.cancel()

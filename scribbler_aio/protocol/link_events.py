@@ -20,7 +20,7 @@ from typing import Any
 from ..errors import ScribblerError
 from .parser import Broadcast, Expectation
 
-__all__ = ["Begun", "Completed", "Failed", "Held", "LinkEvent", "ResetHeard", "StrayBytes"]
+__all__ = ["Begun", "Completed", "Failed", "Held", "LinkEvent", "ResetHeard", "StrayBytes", "completed"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,6 +31,22 @@ class Completed:
     tag: Any
     value: Any
     sensors: bool = False
+
+
+# Completed is made once per command: setting its slots through their descriptors skips the frozen
+# dataclass's __setattr__ (a third of the cost); the result is the same frozen, comparable event.
+_SLOTS = vars(Completed)
+_SET_TAG, _SET_VALUE, _SET_SENSORS = (_SLOTS[n].__set__ for n in ("tag", "value", "sensors"))
+_new = object.__new__
+
+
+def completed(tag: Any, value: Any, sensors: bool = False) -> Completed:
+    """``Completed(tag, value, sensors)``, made quickly (the link state's hot path)."""
+    event: Completed = _new(Completed)
+    _SET_TAG(event, tag)
+    _SET_VALUE(event, value)
+    _SET_SENSORS(event, sensors)
+    return event
 
 
 @dataclass(frozen=True, slots=True)

@@ -19,7 +19,7 @@ from typing import Any
 from ..errors import ProtocolError, RobotResetError
 from .commands import GET_INFO, GET_SERIAL_MEM, Command, Target
 from .fluke_facts import ORIENTATION_ADDRESS, fluke_forward_from_mark
-from .link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes
+from .link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes, completed
 from .models import RobotInfo
 from .parser import Broadcast, Expectation, Garbage, ParserState, Reply, ReplyFailed, ReplyParser
 from .shapes import NoReply
@@ -37,19 +37,12 @@ __all__ = [
 ]
 
 
-@dataclass(slots=True)
-class _Exchange:
-    tag: Any
-    command: Command[Any]
-    args: tuple[Any, ...]
-    expectation: Expectation
-    broadcasts_expected: bool
-
-
 @dataclass(frozen=True, slots=True)
 class _Plan:
     """What begin() needs for one (command, packet) under the current modes."""
 
+    command: Command[Any]
+    args: tuple[Any, ...]
     expectation: Expectation
     wire_bytes: int
     busy: float
@@ -72,8 +65,8 @@ class LinkState:
     """One robot link's protocol state. Not thread-safe; one exchange at a time."""
 
     __slots__ = (
-        "_current", "_discarded", "_discarding", "_echo_mode", "_expectations",
-        "_fluke_forward", "_held", "_parser", "_via_fluke",
+        "_broadcasts_expected", "_current", "_discarded", "_discarding", "_echo_mode", "_expectations",
+        "_fluke_forward", "_held", "_parser", "_tag", "_via_fluke",
     )  # fmt: skip
 
     def __init__(self) -> None:
@@ -81,7 +74,10 @@ class LinkState:
         self._echo_mode = False  # the robot appends a trailer byte to every reply (protocol.md §2.1)
         self._via_fluke = False  # a Fluke relays the robot: SET_MOTORS echoes may be rewritten (§2.3)
         self._fluke_forward: bool | None = None  # the Fluke's orientation, once known
-        self._current: _Exchange | None = None
+        # the exchange under way: its plan, the shell's tag, whether a broadcast may precede its echo
+        self._current: _Plan | None = None
+        self._tag: Any = None
+        self._broadcasts_expected = False
         self._held: _HeldReply | None = None
         self._discarding = False
         self._discarded = bytearray()
@@ -166,7 +162,7 @@ class LinkState:
         busy = command.device_time(args)
         wire_bytes = len(packet) + made.max_size
         begun = Begun(packet, made, busy, _NO_EVENTS, wire_bytes)
-        entry = self._expectations[key] = _Plan(made, wire_bytes, busy, no_reply, begun)
+        entry = self._expectations[key] = _Plan(command, tuple(args), made, wire_bytes, busy, no_reply, begun)
         return entry
 
     def begin(
@@ -199,7 +195,9 @@ class LinkState:
                 self._learn(command, args, None)
             return Begun(packet, None, plan.busy, [Completed(tag, None)])
         expectation = plan.expectation
-        self._current = _Exchange(tag, command, args, expectation, broadcasts_expected)
+        self._current = plan
+        self._tag = tag
+        self._broadcasts_expected = broadcasts_expected
         early = self._parser.expect(expectation)
         if not early:
             return plan.begun
@@ -218,6 +216,15 @@ class LinkState:
             body = self._parser.take_whole(data)
             if body is not None:
                 # the lean path: exactly the reply, in step, and nothing behind it: no hold
+                command = current.command
+                if not command.teaches_modes:
+                    try:
+                        value = command.reply.decode(body)
+                    except ProtocolError:
+                        pass  # reported by the general path below, with the reset-in-reply scan
+                    else:
+                        self._current = None
+                        return [completed(self._tag, value, command.updates_sensors)]
                 events: list[LinkEvent] = []
                 self._reply(Reply(current.expectation.echoes[0], body, b""), events, True)
                 return events
@@ -251,7 +258,7 @@ class LinkState:
         is discarded from now on: call :meth:`stop_discarding` once it is quiet."""
         current, self._current = self._current, None
         self.start_discarding()
-        return None if current is None else current.tag
+        return None if current is None else self._tag
 
     def release_held(self) -> list[LinkEvent]:
         """Nothing followed the held reply (the read that completed it was short, or the guard time
@@ -297,18 +304,18 @@ class LinkState:
                 if self._held is not None:
                     out += self.fail_held(f"{len(event.data)} stray bytes followed it")
                 current = self._current
-                out.append(StrayBytes(event.data, current is not None and current.broadcasts_expected))
+                out.append(StrayBytes(event.data, current is not None and self._broadcasts_expected))
             elif type(event) is Broadcast:
                 out += self.release_held()  # an intact frame: the reply before it was whole
                 current = self._current
-                if current is not None and current.broadcasts_expected:
+                if current is not None and self._broadcasts_expected:
                     out.append(ResetHeard(event, expected=True))
                     continue
                 if current is not None:
                     # a broadcast while connected means the robot rebooted: this command is lost
                     self._current = None
                     self.start_discarding()
-                    out.append(Failed(current.tag, _reset_error(current.command, "it broadcast its name")))
+                    out.append(Failed(self._tag, _reset_error(current.command, "it broadcast its name")))
                 out.append(ResetHeard(event))
             elif isinstance(event, ReplyFailed):
                 if self._held is not None:
@@ -316,7 +323,7 @@ class LinkState:
                 current, self._current = self._current, None
                 if current is not None:
                     self.start_discarding()
-                    out.append(Failed(current.tag, ProtocolError(f"{current.command.name}: {event.error}")))
+                    out.append(Failed(self._tag, ProtocolError(f"{current.command.name}: {event.error}")))
         if self._held is not None and self._parser.state in (_BODY, _TRAILER):
             current = self._current
             if current is not None and current.expectation.echoes:
@@ -339,15 +346,15 @@ class LinkState:
         except ProtocolError as error:
             reset = self._reset_inside(command, reply, out)
             self.start_discarding()
-            out.append(Failed(current.tag, reset or error))
+            out.append(Failed(self._tag, reset or error))
             return
         if command.teaches_modes:
             self._learn(command, current.args, value)
         if release or not command.reply.shape.max_size:
-            out.append(Completed(current.tag, value, command.updates_sensors))
+            out.append(completed(self._tag, value, command.updates_sensors))
         else:
-            self._held = _HeldReply(current.tag, command, value)
-            out.append(Held(current.tag))
+            self._held = _HeldReply(self._tag, command, value)
+            out.append(Held(self._tag))
 
     @staticmethod
     def _check_trailer(command: Command[Any], reply: Reply) -> None:
