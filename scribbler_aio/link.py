@@ -46,6 +46,8 @@ _RETRYABLE = (CommandTimeoutError, ProtocolError, RobotResetError)
 class Link(LinkCore):
     """An asyncio Protocol that serialises one robot's commands on its port."""
 
+    __slots__ = ()
+
     def submit(
         self,
         command: Command[T],

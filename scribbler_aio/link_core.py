@@ -33,6 +33,14 @@ _log = logging.getLogger("scribbler_aio.link")
 class LinkCore(asyncio.Protocol):
     """One robot's wire: the exchange under way, its deadline, and what the replies mean."""
 
+    __slots__ = (
+        "_busy", "_byte_time", "_closed", "_current", "_guard", "_last_rx", "_log", "_loop", "_lost",
+        "_made", "_now", "_on_broadcast", "_on_lost", "_on_sensors", "_opened", "_out_of_sync",
+        "_port_closed", "_queue", "_recovery", "_reply_timeout", "_retries", "_seq", "_short_read",
+        "_state", "_transport", "_wakeup", "_watchdog", "_watchdog_at", "_worker", "last_sensors",
+        "log", "options", "port", "stats",
+    )  # fmt: skip
+
     def __init__(
         self,
         port: str,

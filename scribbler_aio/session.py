@@ -56,7 +56,8 @@ class Session:
         # bound). ``send(command, *args, priority=...)`` returns an awaitable; no coroutine of its own
         # while the robot is ready.
         self.send: Sender = self._send_checked
-        self._ready = asyncio.Event()  # set while READY: calls made while reconnecting wait on it
+        # calls made while reconnecting wait on these; resolved when the robot is READY or CLOSED
+        self._ready_waiters: list[asyncio.Future[None]] = []
         self._reinit_task: asyncio.Task[None] | None = None
         self._reconnect_task: asyncio.Task[None] | None = None
         self._keepalive: Keepalive | None = None
@@ -103,10 +104,14 @@ class Session:
         self._state = state
         self._sends = state.sends
         self._bind_send()
-        if state is RobotState.READY:
-            self._ready.set()
-        else:
-            self._ready.clear()
+        if state is RobotState.READY or state is RobotState.CLOSED:
+            self._wake_waiters()
+
+    def _wake_waiters(self) -> None:
+        waiters, self._ready_waiters = self._ready_waiters, []
+        for waiter in waiters:
+            if not waiter.done():
+                waiter.set_result(None)
 
     # -- opening and closing ------------------------------------------------------------------------
 
@@ -191,7 +196,6 @@ class Session:
 
     async def close(self) -> None:
         self._enter(RobotState.CLOSED)
-        self._ready.set()  # wake callers waiting for a reconnect: they see CLOSED
         for task in (self._reinit_task, self._reconnect_task):
             if task is not None and not task.done():
                 task.cancel()
@@ -292,7 +296,9 @@ class Session:
             bound = self.options.reply_timeout + command.device_time(args)  # the command's own bound
             try:
                 async with asyncio.timeout(bound):
-                    await self._ready.wait()
+                    waiter = asyncio.get_running_loop().create_future()
+                    self._ready_waiters.append(waiter)
+                    await waiter
             except TimeoutError:
                 raise ConnectionLostError(f"{self.port}: still reconnecting after {bound:g} s") from None
         state = self._state
