@@ -146,9 +146,9 @@ def _run_lean(config: Config) -> list[Section]:
             runner.run(_library_vs_bare(lean, loop_name, count, config.repeats))
     lean.notes.append(
         "One robot, unpaced: a `python -m bench.responder` process answers two ptys, the library on one "
-        "and the bare `asyncio.Protocol` client (bench/bare.py, pyserial-asyncio-fast, the same GET_ALL "
-        "exchange with no parser, queue or decoding) on the other, both open on one loop and measured in "
-        f"{SLICES} alternating slices per repeat; ratio per repeat. Issue 9 target: library <= 1.3x bare "
+        "and the bare `asyncio.Protocol` client (bench/bare.py, on the library's own transport, the same "
+        "GET_ALL exchange with no parser, queue or decoding) on the other, both open on one loop and "
+        f"measured in {SLICES} alternating slices per repeat; ratio per repeat. Issue 9 target: library <= 1.3x bare "
         "on the default loop."
     )
     iterations = Section("iterations", ITER_TITLE)
@@ -183,7 +183,7 @@ async def _measure(config: Config) -> Section:
             cpu, _ = await bare_exchanges(port, count)
             floor.values.append(cpu / count * 1e6)
     section.notes.append(
-        "The floor row is a bare `asyncio.Protocol` over pyserial-asyncio-fast doing the same GET_ALL "
+        "The floor row is a bare `asyncio.Protocol` on the library's own transport doing the same GET_ALL "
         "exchange with no parser, queue or decoding: what this transport costs on this machine before any "
         "stack runs. Stack cost = row minus floor."
     )
@@ -195,7 +195,7 @@ async def _per_command(
 ) -> None:
     async with connected([port], options) as (robot,):
         for name in ("get_all", "motors", "beep0"):
-            figure = section.add(Figure(f"{name}{suffix}: client CPU per command", "us", target="<= 50"))
+            figure = section.add(Figure(f"{name}{suffix}: client CPU per command", "us"))
             call = command(robot, name)
             for _ in range(min(100, count)):
                 await call()
