@@ -148,7 +148,8 @@ def _run_lean(config: Config) -> list[Section]:
         "One robot, unpaced: a `python -m bench.responder` process answers two ptys, the library on one "
         "and the bare `asyncio.Protocol` client (bench/bare.py, on the library's own transport, the same "
         "GET_ALL exchange with no parser, queue or decoding) on the other, both open on one loop and "
-        f"measured in {SLICES} alternating slices per repeat; ratio per repeat. Issue 9 target: library <= 1.3x bare "
+        f"measured in {SLICES} alternating slices per repeat; ratio per repeat. Issue 9 target: library "
+        "<= 1.3x bare "
         "on the default loop."
     )
     iterations = Section("iterations", ITER_TITLE)
