@@ -10,6 +10,7 @@ stays free of asyncio and serial libraries (the sans-I/O core can be used on its
 from __future__ import annotations
 
 import importlib
+import logging
 from typing import TYPE_CHECKING, Any
 
 from .errors import (
@@ -42,6 +43,10 @@ if TYPE_CHECKING:
     from .robot import Robot, connect
 
 __version__ = "0.1.0.dev0"
+
+# A library configures no logging: without this, Python's last-resort handler would print our warnings
+# (a garbage flood's, say) to stderr when the application has set up no logging of its own.
+logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 # public names of the asyncio layers: name -> module (add new ones here and under TYPE_CHECKING)
 _LAZY = {

@@ -25,8 +25,9 @@ from typing import Any, TypeVar
 import anyio
 from anyio.streams.memory import MemoryObjectSendStream
 
+from .arguments import flag, integer, number, port_list, preview
 from .errors import ConnectionLostError, PortOpenError, ScribblerError
-from .options import RobotOptions
+from .options import RobotOptions, resolve_options
 from .protocol.models import Announcement, RobotInfo
 from .protocol.parser import Broadcast, Garbage, ReplyParser
 from .protocol.wire import broadcast_frame, broadcast_name
@@ -48,6 +49,7 @@ __all__ = [
 _log = logging.getLogger(__name__)
 T = TypeVar("T")
 
+NAME_MAX = 16  # a robot's stored name (SET_NAME1 + SET_NAME2)
 # Discovery's own timings: a silent port should not hold a probe up for connect()'s default 10 s.
 DEFAULT_OPTIONS = RobotOptions(connect_timeout=5.0, reply_timeout=0.5, drain_max=0.5)
 # macOS lists these cu.* devices on every machine; they are never a robot
@@ -112,9 +114,7 @@ async def list_ports(*, platform: str | None = None) -> list[str]:
 async def _candidates(ports: Iterable[str] | None) -> list[str]:
     if ports is None:
         return await list_ports()
-    if isinstance(ports, str):
-        raise TypeError("ports must be a list of port names, not a single string")
-    return list(dict.fromkeys(ports))  # once each, in the caller's order
+    return port_list(ports)  # once each, in the caller's order
 
 
 # -- passive listening -------------------------------------------------------------------------------
@@ -234,16 +234,16 @@ async def discover(
     answers. That writes to the port, so it stops a broadcast; it finds robots behind a Fluke too.
     ``options`` gives the baud rate, backend and timeouts for listening and probing.
     """
-    if isinstance(timeout, bool) or not isinstance(timeout, int | float) or not timeout > 0:
-        raise ValueError(f"timeout must be a number > 0, got {timeout!r}")
-    opts = options or DEFAULT_OPTIONS
+    window = number(timeout, "timeout", above=0.0)
+    probe = flag(probe, "probe")
+    opts = resolve_options(options, {}, "discover()", DEFAULT_OPTIONS)
     candidates = await _candidates(ports)
     skipped = [p for p in candidates if is_claimed(p)]
     listened = [p for p in candidates if p not in skipped]
     for port in skipped:
         _log.debug("[%s] owned by a connected Robot: not listening", port)
 
-    heard = await _per_port(listened, lambda p: _first_broadcast(p, opts, float(timeout)))
+    heard = await _per_port(listened, lambda p: _first_broadcast(p, opts, window))
     found: dict[str, Announcement] = {}
     failures: dict[str, ScribblerError] = {}
     silent: list[str] = []
@@ -289,9 +289,10 @@ async def watch(
     left. Stopping the iteration closes every port: use ``contextlib.aclosing(watch())`` (or let the
     generator be collected after ``break``) and the listeners are cancelled and their ports closed.
     """
-    if buffer < 1:
-        raise ValueError(f"buffer must be >= 1, got {buffer!r}")
-    opts = options or DEFAULT_OPTIONS
+    buffer = integer(buffer, "buffer", minimum=1)
+    opts = resolve_options(options, {}, "watch()", DEFAULT_OPTIONS)
+    if on_failure is not None and not callable(on_failure):
+        raise TypeError(f"on_failure must be a function or None, got {preview(on_failure)}")
     candidates = await _candidates(ports)
     send, receive = anyio.create_memory_object_stream[Announcement](buffer)
     listeners: set[asyncio.Task[None]] = set()
@@ -363,9 +364,15 @@ async def find_robot(
     Broadcasts carry only the first 9 characters of a name, so those are compared (exactly). Raises
     :class:`RobotNotFoundError` (a ``TimeoutError``) if no such broadcast is heard in time.
     """
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a str, got {preview(name)}")
+    if len(name) > NAME_MAX:
+        raise ValueError(f"name must be at most {NAME_MAX} characters (a robot's name), got {preview(name)}")
     wanted = _broadcast_form(name)
     if not wanted:
-        raise ValueError(f"name must not be empty, got {name!r}")
+        raise ValueError(f"name must not be empty, got {preview(name)}")
+    limit = number(timeout, "timeout", above=0.0)
+    options = resolve_options(options, {}, "find_robot()", DEFAULT_OPTIONS)
     candidates = await _candidates(ports)
     failures: dict[str, ScribblerError] = {}
 
@@ -374,14 +381,14 @@ async def find_robot(
 
     where = ", ".join(candidates) if candidates else "no candidate ports"
     try:
-        async with asyncio.timeout(timeout):
+        async with asyncio.timeout(limit):
             async with contextlib.aclosing(watch(candidates, options=options, on_failure=failed)) as heard:
                 async for announcement in heard:
                     if announcement.name == wanted:
                         return announcement.port
     except TimeoutError:
         raise RobotNotFoundError(
-            f"no robot named {name!r} broadcast within {timeout:g} s (listened on {where})"
+            f"no robot named {name!r} broadcast within {limit:g} s (listened on {where})"
         ) from None
     detail = "; ".join(str(e) for e in failures.values()) or "nothing to listen on"
     raise RobotNotFoundError(f"no robot named {name!r}: no port left to listen on ({where}): {detail}")

@@ -12,17 +12,17 @@ commands (GUIDE.md, link rule 8).
 from __future__ import annotations
 
 import asyncio
-import dataclasses
 import logging
 from collections.abc import Awaitable, Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from types import TracebackType
 from typing import Any, Generic, TypeVar
 
+from .arguments import flag, number, port_list, preview
 from .errors import PortOpenError, ScribblerError
 from .events import RobotEvent
 from .opening import Opening
-from .options import RobotOptions
+from .options import RobotOptions, resolve_options
 from .robot import Robot
 
 __all__ = ["Fleet", "RobotResult"]
@@ -67,15 +67,8 @@ class Fleet:
         A port that fails is recorded in ``fleet.failures`` and the others connect anyway. Keyword
         arguments override fields of :class:`RobotOptions`, as for :func:`scribbler_aio.connect`.
         """
-        if isinstance(ports, str):
-            raise TypeError("ports must be a list of port names, not a single string")
-        opts = options or RobotOptions()
-        if overrides:
-            try:
-                opts = dataclasses.replace(opts, **overrides)
-            except TypeError as exc:
-                raise TypeError(f"Fleet.connect(): {exc}") from None
-        unique = list(dict.fromkeys(ports))
+        unique = port_list(ports)  # a bad port or option raises TypeError / ValueError here
+        opts = resolve_options(options, overrides, "Fleet.connect()", RobotOptions())
         return Opening(lambda: _open_all(cls, unique, opts), Fleet.close)
 
     # -- the robots ---------------------------------------------------------------------------------
@@ -118,12 +111,15 @@ class Fleet:
         A robot's exception (or its ``timeout``, a ``TimeoutError``) is its own result and never stops
         the others. Cancelling ``each`` cancels every robot's call.
         """
+        if not callable(fn):
+            raise TypeError(f"fn must be a function of a robot, got {preview(fn)}")
+        limit = None if timeout is None else number(timeout, "timeout", minimum=0.0)
         robots = list(self._robots.values())
         results: dict[str, RobotResult[T]] = {}
 
         async def run(robot: Robot) -> None:
             try:
-                async with asyncio.timeout(timeout):
+                async with asyncio.timeout(limit):
                     value = await fn(robot)
             except Exception as exc:
                 results[robot.port] = RobotResult(robot.port, robot, error=exc)
@@ -146,9 +142,11 @@ class Fleet:
 
         return unsubscribe
 
-    async def close(self) -> None:
-        """Close every robot at once (each close is bounded by its ``close_timeout``). Idempotent."""
-        await asyncio.gather(*(robot.close() for robot in self._robots.values()))
+    async def close(self, *, stop: bool = True) -> None:
+        """Stop and close every robot at once (see :meth:`Robot.close`; each is bounded by its
+        ``close_timeout``). ``stop=False`` leaves the motors alone. Idempotent."""
+        stop = flag(stop, "stop")
+        await asyncio.gather(*(robot.close(stop=stop) for robot in self._robots.values()))
 
     async def __aenter__(self) -> Fleet:
         return self

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Literal, TypeVar, overload
+from typing import TYPE_CHECKING, Any, Literal, TypeVar, get_args, overload
 
+from .arguments import bytes_like, choice, flag, integer, number, preview
 from .errors import FlukeRequiredError
 from .picture import Picture, PictureMode, picture_from_jpeg, picture_from_vyuy
 from .protocol import commands as cmds
@@ -62,17 +63,18 @@ class _FlukeSession:
     windows: dict[int, Window] = field(default_factory=dict)
 
 
-def _byte(value: int, name: str, top: int = 255) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= top:
-        raise ValueError(f"{name} must be an int in 0..{top}, got {value!r}")
-    return value
+_PICTURE_MODES: dict[str, PictureMode] = {mode: mode for mode in get_args(PictureMode)}
+_IR_MESSAGE_MAX = 255  # SEND_IR_MESSAGE's one-byte count (protocol.md §3.2)
+# the Fluke's flash: 512 pages of 264 bytes (the table's GET_SERIAL_MEM parameters)
+_PAGE_MAX, _OFFSET_MAX = 511, 263
 
 
-def _pick(position: str, table: dict[str, T]) -> T:
-    try:
-        return table[position]
-    except (KeyError, TypeError):
-        raise ValueError(f"position must be one of {', '.join(map(repr, table))}; got {position!r}") from None
+def _byte(value: object, name: str, top: int = 255) -> int:
+    return integer(value, name, minimum=0, maximum=top)
+
+
+def _pick(position: object, table: dict[str, T], what: str = "position") -> T:
+    return choice(table, position, what)
 
 
 class FlukeMixin:
@@ -174,22 +176,22 @@ class FlukeMixin:
         threshold: int = BLOB_THRESHOLD,
     ) -> None:
         """The YUV colour box of get_blob() and GET_RLE (SET_RLE; Myro's configureBlob)."""
-        bounds = (y_low, y_high, u_low, u_high, v_low, v_high)
-        for value, name in zip(bounds, RLE_FIELDS, strict=True):
-            _byte(value, name)
+        given = (y_low, y_high, u_low, u_high, v_low, v_high)
+        bounds = [_byte(value, name) for value, name in zip(given, RLE_FIELDS, strict=True)]
         await self._fluke(cmds.SET_RLE, RLE_DELAY, _byte(threshold, "threshold"), *bounds)
 
     async def set_window(self, index: int, window: Window) -> None:
         """Define camera window ``index`` (0-3); windows 0-2 are get_bright()'s."""
-        _byte(index, "index", 3)
-        for value, name in zip(window.args(), WINDOW_FIELDS, strict=True):
-            _byte(value, name)
-        await self._fluke(cmds.SET_WINDOW, index, *window.args())
+        index = _byte(index, "index", 3)
+        if not isinstance(window, Window):
+            raise TypeError(f"window must be a Window, got {preview(window)}")
+        values = [_byte(value, name) for value, name in zip(window.args(), WINDOW_FIELDS, strict=True)]
+        await self._fluke(cmds.SET_WINDOW, index, *values)
         self._session().windows[index] = window
 
     async def get_window(self, index: int) -> bytes:
         """The raw pixel bytes of window ``index``, as defined by set_window() on this connection."""
-        _byte(index, "index", 3)
+        index = _byte(index, "index", 3)
         self._require_fluke()
         window = self._session().windows.get(index)
         if window is None:
@@ -203,18 +205,17 @@ class FlukeMixin:
         await self._fluke(cmds.SET_DONGLE_IR, _byte(power, "power"))
 
     async def set_led_front(self, on: bool) -> None:
-        await self._fluke(cmds.SET_DONGLE_LED_ON if on else cmds.SET_DONGLE_LED_OFF)
+        await self._fluke(cmds.SET_DONGLE_LED_ON if flag(on, "on") else cmds.SET_DONGLE_LED_OFF)
 
     async def set_led_back(self, level: float) -> None:
-        """Back LED brightness 0.0 (off) .. 1.0, mapped as Myro does: ``int(level * (255 - 170) + 170)``."""
-        if isinstance(level, bool) or not isinstance(level, int | float):
-            raise ValueError(f"level must be a number in 0.0..1.0, got {level!r}")
-        level = min(float(level), 1.0)
+        """Back LED brightness 0.0 (off) .. 1.0, mapped as Myro does: ``int(level * (255 - 170) + 170)``;
+        a finite level outside is clamped, as Myro does."""
+        level = min(number(level, "level"), 1.0)
         value = 0 if level <= 0 else int(level * (255 - 170) + 170)
         await self._fluke(cmds.SET_DIMMER_LED, value)
 
     async def set_white_balance(self, on: bool) -> None:
-        await self._fluke(cmds.SET_WHITE_BALANCE if on else cmds.SET_NO_WHITE_BALANCE)
+        await self._fluke(cmds.SET_WHITE_BALANCE if flag(on, "on") else cmds.SET_NO_WHITE_BALANCE)
 
     async def get_camera_param(self, address: int) -> int:
         """Read camera (OV7649) register ``address``."""
@@ -227,8 +228,8 @@ class FlukeMixin:
 
     async def set_forwardness(self, direction: Forwardness) -> None:
         """Which end is the front: "fluke" (the Fluke mirrors SET_MOTORS) or "scribbler". Persisted."""
-        flag = _pick(direction, {"fluke": 1, "scribbler": 0})
-        await self._fluke(cmds.SET_FORWARDNESS, flag)  # the link state follows it for SET_MOTORS echoes
+        forward = _pick(direction, {"fluke": 1, "scribbler": 0}, "direction")
+        await self._fluke(cmds.SET_FORWARDNESS, forward)  # the link state follows it for SET_MOTORS echoes
 
     async def get_forwardness(self) -> Forwardness:
         """Read the orientation from the Fluke's flash (page 0, offset 0; 0xDF = scribbler-forward). The
@@ -245,13 +246,16 @@ class FlukeMixin:
     # -- flash memory and IR messages ---------------------------------------------------------------
 
     async def get_serial_memory(self, page: int, offset: int) -> int:
-        return await self._fluke(cmds.GET_SERIAL_MEM, page, offset)
+        """One byte of the Fluke's flash: ``page`` 0-511, ``offset`` 0-263."""
+        where = (_byte(page, "page", _PAGE_MAX), _byte(offset, "offset", _OFFSET_MAX))
+        return await self._fluke(cmds.GET_SERIAL_MEM, *where)
 
     async def set_serial_memory(self, page: int, offset: int, value: int) -> None:
-        await self._fluke(cmds.SET_SERIAL_MEM, page, offset, value)
+        where = (_byte(page, "page", _PAGE_MAX), _byte(offset, "offset", _OFFSET_MAX))
+        await self._fluke(cmds.SET_SERIAL_MEM, *where, _byte(value, "value"))
 
     async def erase_serial_page(self, page: int) -> None:
-        await self._fluke(cmds.SET_SERIAL_ERASE, page)
+        await self._fluke(cmds.SET_SERIAL_ERASE, _byte(page, "page", _PAGE_MAX))
 
     async def get_ir_message(self) -> bytes:
         """Bytes the Fluke received by IR since the last call."""
@@ -259,11 +263,11 @@ class FlukeMixin:
 
     async def send_ir_message(self, data: bytes) -> None:
         """Send up to 255 bytes by IR through the emitters chosen with set_ir_emitters()."""
-        await self._fluke(cmds.SEND_IR_MESSAGE, bytes(data))
+        await self._fluke(cmds.SEND_IR_MESSAGE, bytes_like(data, "data", max_size=_IR_MESSAGE_MAX))
 
     async def set_ir_emitters(self, left: bool, center: bool, right: bool) -> None:
         """Which emitters send IR messages (Myro's setCommunicate*)."""
-        mask = int(bool(left)) << 2 | int(bool(center)) << 1 | int(bool(right))
+        mask = flag(left, "left") << 2 | flag(center, "center") << 1 | flag(right, "right")
         await self._fluke(cmds.SET_IR_EMITTERS, mask)
 
     # -- camera -------------------------------------------------------------------------------------
@@ -273,15 +277,15 @@ class FlukeMixin:
         "gray" and "jpeg-gray": a gray JPEG (as Myro's "gray"). JPEG modes need Pillow to decode.
         ``reliable=False`` is Myro's "-fast": one frame, without waiting for the colours to settle.
         A picture holds this robot's wire until it has arrived (tens of KB); other robots are unaffected."""
+        mode = _pick(mode, _PICTURE_MODES, "mode")
+        reliable = flag(reliable, "reliable")
         self._require_fluke()
         if mode == "color":
             return picture_from_vyuy(await self._fluke(cmds.GET_IMAGE))
         if mode == "jpeg":
             header_cmd, scan_cmd = cmds.GET_JPEG_COLOR_HEADER, cmds.GET_JPEG_COLOR_SCAN
-        elif mode in ("gray", "jpeg-gray"):
+        else:  # "gray" or "jpeg-gray"
             header_cmd, scan_cmd = cmds.GET_JPEG_GRAY_HEADER, cmds.GET_JPEG_GRAY_SCAN
-        else:
-            raise ValueError(f"mode must be 'jpeg', 'color', 'gray' or 'jpeg-gray'; got {mode!r}")
         jpeg = await self._jpeg(header_cmd, scan_cmd, reliable)
         return picture_from_jpeg(jpeg, mode)
 

@@ -60,8 +60,8 @@ class Link(LinkCore):
         without awaiting. ``broadcasts_expected``: the robot may still be finishing a name broadcast
         (the first command after connect), so one before the echo is not a reset.
 
-        Raises ValueError for bad arguments and ConnectionLostError once the link is gone, before
-        anything is queued or written.
+        Raises TypeError or ValueError for bad arguments and ConnectionLostError once the link is gone,
+        before anything is queued or written.
         """
         packet = command.bare_packet if not args and command.bare_packet else command.encode(*args)
         if self._transport is None:

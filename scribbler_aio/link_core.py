@@ -19,6 +19,7 @@ from typing import Any
 
 from .errors import CommandTimeoutError, ConnectionLostError, RobotResetError
 from .link_parts import TRACE, LinkStats, PortLogger, Request, with_port
+from .log_limit import WarningLimiter
 from .options import RobotOptions
 from .protocol.link_state import Completed, Failed, Held, LinkEvent, LinkState, ResetHeard, StrayBytes
 from .protocol.models import SensorReading
@@ -38,7 +39,7 @@ class LinkCore(asyncio.Protocol):
         "_made", "_now", "_on_broadcast", "_on_lost", "_on_sensors", "_opened", "_out_of_sync",
         "_port_closed", "_queue", "_recovery", "_reply_timeout", "_retries", "_seq", "_short_read",
         "_state", "_transport", "_wakeup", "_watchdog", "_watchdog_at", "_worker", "last_sensors",
-        "log", "options", "port", "stats",
+        "log", "options", "port", "stats", "warning_limit",
     )  # fmt: skip
 
     def __init__(
@@ -83,6 +84,8 @@ class LinkCore(asyncio.Protocol):
         # the loop's clock; asyncio's own loops read time.monotonic(), so call it without the method
         default_clock = type(loop).time is asyncio.BaseEventLoop.time
         self._now: Callable[[], float] = time.monotonic if default_clock else loop.time
+        # one warning per cause per second, then a count of the ones held back (resync.py uses it too)
+        self.warning_limit = WarningLimiter(self._now)
         self._reply_timeout = options.reply_timeout
         self._retries = options.retry_reads
 
@@ -211,12 +214,13 @@ class LinkCore(asyncio.Protocol):
                         self._log.exception("broadcast listener failed")
             else:
                 assert isinstance(event, StrayBytes)
-                self.stats.garbage_bytes += len(event.data)
-                level = logging.DEBUG if event.expected else logging.WARNING
-                if self._log.isEnabledFor(level):
-                    self._log.log(
-                        level, "ignored %d stray bytes: %s", len(event.data), event.data[:32].hex(" ")
-                    )
+                data = event.data
+                self.stats.garbage_bytes += len(data)
+                if event.expected:
+                    if self._log.isEnabledFor(logging.DEBUG):
+                        self._log.debug("ignored %d stray bytes: %s", len(data), data[:32].hex(" "))
+                elif (more := self.warning_limit.admit("stray bytes")) is not None:
+                    self._log.warning("ignored %d stray bytes: %s%s", len(data), data[:32].hex(" "), more)
         if self._current is None and (self._queue or self._recovery is not None):
             self._kick()
 
@@ -240,8 +244,8 @@ class LinkCore(asyncio.Protocol):
             self._last_rx = self._loop.time()  # the state discards from here: silence counts from now
             if not request.internal:
                 self._recovery = str(error)
-        else:
-            self._log.warning("%s reply discarded: %s", request.command.name, error)
+        elif (more := self.warning_limit.admit("reply discarded")) is not None:
+            self._log.warning("%s reply discarded: %s%s", request.command.name, error, more)
         self._settle(request, with_port(self.port, error))
 
     def _hold(self) -> None:
@@ -349,6 +353,8 @@ class LinkCore(asyncio.Protocol):
             worker.cancel()
         if not self._closed.done():
             self._closed.set_result(None)
+        for line in self.warning_limit.summaries():  # the counts still held back
+            self._log.warning("%s", line)
         if self._on_lost is not None:
             try:
                 self._on_lost(error)

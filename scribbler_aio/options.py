@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
+
+from .arguments import choice, flag, integer, number, preview
 
 __all__ = ["Backend", "RobotOptions"]
 
 Backend = Literal["fast", "classic"]
+
+BAUDRATE_MAX = 2**31 - 1  # what the OS serial APIs take (a C int); pyserial overflows beyond it
 
 
 @dataclass(frozen=True, slots=True)
@@ -18,6 +24,13 @@ class RobotOptions:
     time (a beep's duration) and the bytes' time on the wire. A command whose reply never comes fails with
     ``CommandTimeoutError`` after that long. Callers may wait less (``asyncio.timeout``); that only ends
     their wait, never the exchange on the wire.
+
+    Every time is a finite number of seconds > 0 (``reply_guard`` >= 0; ``keepalive_interval`` may be
+    None; ``reconnect_factor`` >= 1, ``reconnect_initial`` <= ``reconnect_max``); ``baudrate`` is an int
+    in 1..BAUDRATE_MAX, ``events_buffer`` an int >= 1, ``retry_reads`` an int >= 0,
+    ``reconnect_attempts`` None or an int >= 1; ``dtr``, ``resync_probe`` and ``reconnect`` are bools.
+    A bool is not a number. Anything else raises TypeError (wrong type) or ValueError (out of range)
+    when the options are made, before any port is opened.
     """
 
     baudrate: int = 38400
@@ -46,33 +59,61 @@ class RobotOptions:
     reconnect_factor: float = 2.0
     reconnect_attempts: int | None = None  # None = keep trying until close()
 
-
     def __post_init__(self) -> None:
-        for name in (
-            "open_timeout",
-            "connect_timeout",
-            "reply_timeout",
-            "quiet_period",
-            "drain_max",
-            "resync_max",
-            "reset_settle",
-            "close_timeout",
-        ):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be > 0")
-        if self.baudrate <= 0:
-            raise ValueError("baudrate must be > 0")
-        if self.reply_guard < 0:
-            raise ValueError("reply_guard must be >= 0")
-        if self.retry_reads < 0:
-            raise ValueError("retry_reads must be >= 0")
-        if self.keepalive_interval is not None and self.keepalive_interval <= 0:
-            raise ValueError("keepalive_interval must be > 0 or None")
-        if self.reconnect_initial <= 0 or self.reconnect_max < self.reconnect_initial:
-            raise ValueError("need 0 < reconnect_initial <= reconnect_max")
-        if self.reconnect_factor < 1:
-            raise ValueError("reconnect_factor must be >= 1")
-        if self.events_buffer < 1:
-            raise ValueError("events_buffer must be >= 1")
-        if self.backend not in (None, "fast", "classic"):
-            raise ValueError(f"backend must be 'fast', 'classic' or None, not {self.backend!r}")
+        """Check every field (TypeError for a wrong type, ValueError for a value out of range) and store
+        the times as floats: a NaN or infinite time would make a deadline that never comes."""
+        for name in _POSITIVE_TIMES:
+            _set(self, name, number(getattr(self, name), name, above=0.0))
+        _set(self, "reply_guard", number(self.reply_guard, "reply_guard", minimum=0.0))
+        if self.keepalive_interval is not None:
+            _set(self, "keepalive_interval", number(self.keepalive_interval, "keepalive_interval", above=0.0))
+        _set(self, "reconnect_factor", number(self.reconnect_factor, "reconnect_factor", minimum=1.0))
+        if self.reconnect_max < self.reconnect_initial:
+            low, high = self.reconnect_initial, self.reconnect_max
+            raise ValueError(f"reconnect_max ({high:g}) must be >= reconnect_initial ({low:g})")
+        _set(self, "baudrate", integer(self.baudrate, "baudrate", minimum=1, maximum=BAUDRATE_MAX))
+        _set(self, "events_buffer", integer(self.events_buffer, "events_buffer", minimum=1))
+        _set(self, "retry_reads", integer(self.retry_reads, "retry_reads", minimum=0))
+        if self.reconnect_attempts is not None:
+            _set(
+                self, "reconnect_attempts", integer(self.reconnect_attempts, "reconnect_attempts", minimum=1)
+            )
+        for name in ("dtr", "resync_probe", "reconnect"):
+            flag(getattr(self, name), name, strict=True)
+        if self.backend is not None:
+            choice(_BACKENDS, self.backend, "backend")
+
+
+_POSITIVE_TIMES = (
+    "open_timeout",
+    "connect_timeout",
+    "reply_timeout",
+    "quiet_period",
+    "drain_max",
+    "resync_max",
+    "reset_settle",
+    "close_timeout",
+    "reconnect_initial",
+    "reconnect_max",
+)
+_BACKENDS: dict[str, Backend] = {"fast": "fast", "classic": "classic"}
+_set = object.__setattr__  # the dataclass is frozen; __post_init__ normalises its own fields
+
+
+def resolve_options(
+    options: object, overrides: Mapping[str, Any], where: str, default: RobotOptions
+) -> RobotOptions:
+    """``options`` (a RobotOptions, or None for ``default``) with ``overrides`` applied, checked: what
+    ``connect(port, options=..., **overrides)`` and ``Fleet.connect`` take. TypeError names ``where``."""
+    if options is None:
+        opts = default
+    elif isinstance(options, RobotOptions):
+        opts = options
+    else:
+        raise TypeError(f"{where}: options must be a RobotOptions or None, got {preview(options)}")
+    if overrides:
+        try:
+            opts = dataclasses.replace(opts, **overrides)
+        except TypeError as exc:  # an unknown option, or a field of the wrong type
+            raise TypeError(f"{where}: {exc}") from None
+    return opts

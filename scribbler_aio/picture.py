@@ -20,6 +20,7 @@ __all__ = [
     "Picture",
     "PictureMode",
     "PillowRequiredError",
+    "check_save_path",
     "picture_from_jpeg",
     "picture_from_vyuy",
     "vyuy_to_rgb",
@@ -125,6 +126,39 @@ class Picture:
 
     def __repr__(self) -> str:
         return f"<Picture {self.width}x{self.height} {self.mode}>"
+
+
+def check_save_path(path: str | os.PathLike[str], *, gray: bool = False) -> str:
+    """Check, before any picture is taken, that :meth:`Picture.save` can write ``path``: its folder
+    exists, it is not a folder, and Pillow writes its extension for a color (or ``gray``) picture.
+    Returns Pillow's format name. Raises ``ValueError`` naming the problem, or
+    :class:`PillowRequiredError` (without Pillow nothing can be saved)."""
+    target = os.fspath(path)
+    folder = os.path.dirname(target) or os.curdir
+    if os.path.isdir(target):
+        raise ValueError(
+            f"{target} is a folder: give a file name, such as {os.path.join(target, 'picture.png')}"
+        )
+    if not os.path.isdir(folder):
+        why = f"{folder} is not a folder" if os.path.exists(folder) else f"the folder {folder} does not exist"
+        raise ValueError(f"{target}: {why}")
+    if not os.access(folder, os.W_OK):
+        raise ValueError(f"{target}: the folder {folder} is not writable")
+    extension = os.path.splitext(target)[1].lower()
+    if not extension:
+        raise ValueError(f"{target} has no extension: the format follows it (.png, .jpg, ...)")
+    image = _pillow()
+    image.init()  # load every format plugin, so the table below is complete
+    writer = image.registered_extensions().get(extension)
+    if writer is None or writer not in image.SAVE:
+        raise ValueError(f"{target}: Pillow cannot write {extension} files (use .png, .jpg, ...)")
+    # some formats are listed but need a plugin, or refuse a mode: save a blank frame in memory to know
+    kind = "gray" if gray else "color"
+    try:
+        image.new("L" if gray else "RGB", (FRAME_WIDTH, FRAME_HEIGHT)).save(io.BytesIO(), format=writer)
+    except Exception as exc:  # Pillow's writers raise OSError, ValueError, KeyError...
+        raise ValueError(f"{target}: Pillow cannot write {kind} pictures as {writer} ({exc})") from exc
+    return str(writer)
 
 
 def picture_from_vyuy(frame: bytes) -> Picture:

@@ -8,13 +8,18 @@ lifecycle is one :class:`~scribbler_aio.lifecycle.RobotState` (see that module f
 from __future__ import annotations
 
 import asyncio
-import dataclasses
 import logging
 from collections.abc import AsyncIterator, Callable
 from types import TracebackType
 from typing import Any, Literal, TypeVar, overload
 
+from .arguments import bytes_like as _bytes_like
 from .arguments import choice as _choice
+from .arguments import flag as _flag
+from .arguments import integer as _integer
+from .arguments import number as _number
+from .arguments import port_name as _port_name
+from .arguments import preview as _preview
 from .arguments import read_text16 as _read_text16
 from .arguments import seconds as _seconds
 from .arguments import speed as _speed
@@ -26,7 +31,7 @@ from .fluke import FlukeMixin
 from .lifecycle import RobotState
 from .link import Link, LinkStats, Priority
 from .opening import Opening
-from .options import RobotOptions
+from .options import RobotOptions, resolve_options
 from .protocol import commands as cmds
 from .protocol.codecs import ArgValue
 from .protocol.commands import Command
@@ -66,8 +71,8 @@ class Robot(FlukeMixin):
     """
 
     def __init__(self, port: str, options: RobotOptions | None = None) -> None:
-        self.port = port
-        self.options = options or RobotOptions()
+        self.port = _port_name(port)
+        self.options = resolve_options(options, {}, "Robot()", RobotOptions())
         self._conn = Session(port, self.options, self._set_up)
         self._info: RobotInfo | None = None
         self._name = ""
@@ -83,9 +88,12 @@ class Robot(FlukeMixin):
         does this by itself, with backoff). Raises the attempt's error; the robot stays lost then."""
         await self._conn.reconnect()
 
-    async def close(self) -> None:
-        """Close the port. Idempotent; afterwards every method raises ScribblerError."""
-        await self._conn.close()
+    async def close(self, *, stop: bool = True) -> None:
+        """Stop the motors (SET_MOTORS_OFF, waited for at most ``close_timeout``; skipped when the link
+        is already gone), then close the port. ``stop=False`` leaves the motors as they are. Leaving
+        ``async with`` for any reason does this too. A cancelled close still closes the port, then
+        re-raises. Idempotent; afterwards every method raises ScribblerError."""
+        await self._conn.close(last=cmds.SET_MOTORS_OFF if _flag(stop, "stop") else None)
 
     async def _set_up(self, link: Link) -> None:
         """Myro's connect sequence, made robust (protocol.md §4.1, §9 quirks 5 and 6): pin echo mode off
@@ -181,6 +189,11 @@ class Robot(FlukeMixin):
     async def execute(self, command: Command[T], *args: ArgValue) -> T:
         """Send any command of the table (``scribbler_aio.protocol.commands``) and return its decoded
         reply, e.g. ``await robot.execute(commands.GET_LIGHT_LEFT)``. Arguments are wire values."""
+        if not isinstance(command, Command):
+            raise TypeError(
+                "command must be a Command of scribbler_aio.protocol.commands (e.g. commands.GET_ALL; "
+                f"commands.by_name() finds one by name), got {_preview(command)}"
+            )
         return await self._conn.send(command, *args)
 
     # -- motion -------------------------------------------------------------------------------------
@@ -237,14 +250,10 @@ class Robot(FlukeMixin):
     async def beep(self, duration: float, frequency: float, frequency2: float | None = None) -> None:
         """Play a tone for ``duration`` seconds (0..65.535) at ``frequency`` Hz (optionally two tones).
         Returns when the tone has ended (the robot replies then)."""
-        if isinstance(duration, bool) or not isinstance(duration, int | float) or not 0 <= duration <= 65.535:
-            raise ValueError(f"duration must be 0..65.535 seconds, got {duration!r}")
-        ms = round(duration * 1000)
-        freqs = [frequency] if frequency2 is None else [frequency, frequency2]
-        for f in freqs:
-            if isinstance(f, bool) or not isinstance(f, int | float) or not 0 <= f <= 65535:
-                raise ValueError(f"frequency must be 0..65535 Hz, got {f!r}")
-        hz = [round(f) for f in freqs]
+        ms = round(_number(duration, "duration (seconds)", minimum=0.0, maximum=65.535) * 1000)
+        hz = [round(_number(frequency, "frequency (Hz)", minimum=0.0, maximum=65535.0))]
+        if frequency2 is not None:
+            hz.append(round(_number(frequency2, "frequency2 (Hz)", minimum=0.0, maximum=65535.0)))
         if frequency2 is None:
             await self._conn.send(cmds.SET_SPEAKER, ms, hz[0])
         else:
@@ -252,18 +261,19 @@ class Robot(FlukeMixin):
 
     async def set_led(self, position: LedPosition, on: bool) -> None:
         on_cmd, off_cmd = _choice(_LEDS, position, "position")
-        await self._conn.send(on_cmd if on else off_cmd)
+        await self._conn.send(on_cmd if _flag(on, "on") else off_cmd)
 
     async def set_leds(self, left: bool, center: bool, right: bool) -> None:
-        await self._conn.send(cmds.SET_LED_ALL, int(bool(left)), int(bool(center)), int(bool(right)))
+        bits = (int(_flag(left, "left")), int(_flag(center, "center")), int(_flag(right, "right")))
+        await self._conn.send(cmds.SET_LED_ALL, *bits)
 
     async def set_volume(self, on: bool) -> None:
         """Speaker on (SET_LOUD) or off (SET_QUIET); persisted by the robot."""
-        await self._conn.send(cmds.SET_LOUD if on else cmds.SET_QUIET)
+        await self._conn.send(cmds.SET_LOUD if _flag(on, "on") else cmds.SET_QUIET)
 
     async def set_echo_mode(self, on: bool) -> None:
         """Turn the trailer byte after every reply on or off (persisted). The link follows either way."""
-        await self._conn.send(cmds.SET_ECHO_MODE, int(bool(on)))
+        await self._conn.send(cmds.SET_ECHO_MODE, int(_flag(on, "on")))
 
     async def soft_reset(self) -> None:
         """Reboot the robot, wait for it, and set it up again; later commands work as before."""
@@ -354,12 +364,13 @@ class Robot(FlukeMixin):
         return await self._conn.send(cmds.GET_DATA)
 
     async def set_data(self, data: bytes) -> None:
-        if not isinstance(data, bytes | bytearray) or len(data) != 8:
-            raise ValueError(f"data must be exactly 8 bytes, got {data!r}")
-        await self._conn.send(cmds.SET_DATA, bytes(data))
+        """Write the 8 bytes of user flash data (a bytes-like object of exactly 8 bytes)."""
+        await self._conn.send(cmds.SET_DATA, _bytes_like(data, "data", size=8))
 
     async def set_single_data(self, index: int, value: int) -> None:
-        await self._conn.send(cmds.SET_SINGLE_DATA, index, value)
+        """Write byte ``index`` (0-7) of the user flash data to ``value`` (0-255)."""
+        index = _integer(index, "index", minimum=0, maximum=7)
+        await self._conn.send(cmds.SET_SINGLE_DATA, index, _integer(value, "value", minimum=0, maximum=255))
 
     def __repr__(self) -> str:
         return f"<Robot {self._name or '?'} on {self.port} ({self._conn.state.value})>"
@@ -369,15 +380,11 @@ def connect(port: str, *, options: RobotOptions | None = None, **overrides: Any)
     """Connect to the robot on ``port`` (a device path, ``COM5``, or ``socket://host:port``).
 
     ``robot = await connect(port)`` or ``async with connect(port) as robot:``. Keyword arguments override
-    fields of :class:`RobotOptions`, e.g. ``connect(port, reply_timeout=1.0)``.
+    fields of :class:`RobotOptions`, e.g. ``connect(port, reply_timeout=1.0)``. A bad port or option
+    raises TypeError or ValueError here, before anything is opened.
     """
-    opts = options or RobotOptions()
-    if overrides:
-        try:
-            opts = dataclasses.replace(opts, **overrides)
-        except TypeError as exc:
-            raise TypeError(f"connect(): {exc}") from None
-    robot = Robot(port, opts)
+    opts = resolve_options(options, overrides, "connect()", RobotOptions())
+    robot = Robot(_port_name(port), opts)
 
     async def open_robot() -> Robot:
         await robot.open()

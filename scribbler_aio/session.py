@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import weakref
 from collections.abc import Awaitable, Callable
-from typing import Protocol, TypeVar
+from typing import Any, Protocol, TypeVar
 
 from .errors import CommandTimeoutError, ConnectionLostError, ProtocolError, ScribblerError
 from .events import BroadcastHeard, ConnectionLost, EventHub, Reinitialized
@@ -24,8 +25,8 @@ from .protocol.commands import Command
 from .protocol.models import SensorReading
 from .protocol.parser import Broadcast
 from .reconnect import reconnect_with_backoff
-from .registry import claim, release
-from .transport import open_serial
+from .registry import PortClaim, claim, resolve
+from .transport import handle_closer, open_serial
 
 __all__ = ["Session"]
 
@@ -61,7 +62,8 @@ class Session:
         self._reinit_task: asyncio.Task[None] | None = None
         self._reconnect_task: asyncio.Task[None] | None = None
         self._keepalive: Keepalive | None = None
-        self._claimed = False
+        self._claim: PortClaim | None = None
+        self._finalizer: weakref.finalize[Any, Any] | None = None  # frees the port if never closed
         self._retired_stats = LinkStats()  # counters of links replaced by reconnects
 
     # -- state --------------------------------------------------------------------------------------
@@ -117,11 +119,15 @@ class Session:
 
     async def open(self) -> None:
         """Open the port and set the robot up; bounded by ``options.connect_timeout``."""
+        await resolve(self.port, self.options.open_timeout)  # a socket:// host's addresses, for claim()
         if self._state is not RobotState.NEW:
             closed = self._state is RobotState.CLOSED
             raise ScribblerError(f"{self.port}: robot is closed" if closed else f"{self.port}: already open")
-        claim(self.port)
-        self._claimed = True
+        held = self._claim = claim(self.port, on_abandon=weakref.WeakMethod(self._abandoned))
+        # a robot collected without close() frees its port (and warns); the finalizer holds the claim,
+        # never this session, or the session could not be collected
+        self._finalizer = weakref.finalize(self, held.abandon, "it was garbage-collected")
+        self._finalizer.atexit = False
         try:
             await self._connect_link(fallback=RobotState.NEW)
         except BaseException:
@@ -146,7 +152,7 @@ class Session:
         self._enter(RobotState.OPENING)
         try:
             async with asyncio.timeout(opts.connect_timeout):
-                _, link = await open_serial(
+                transport, link = await open_serial(
                     self.port,
                     self._new_link,
                     baudrate=opts.baudrate,
@@ -155,6 +161,8 @@ class Session:
                     dtr=opts.dtr,
                 )
                 self._link = link
+                if self._claim is not None:
+                    self._claim.close_handle = handle_closer(transport)
                 self._enter(RobotState.SETTING_UP)
                 await link.wait_connected()
                 await link.drain()
@@ -194,27 +202,78 @@ class Session:
         )
         return link
 
-    async def close(self) -> None:
-        self._enter(RobotState.CLOSED)
-        for task in (self._reinit_task, self._reconnect_task):
-            if task is not None and not task.done():
-                task.cancel()
-                await asyncio.gather(task, return_exceptions=True)
+    async def close(self, *, last: Command[Any] | None = None) -> None:
+        """Close the port. With ``last`` (the robot's stop) and the link up, send it first: written (or
+        queued ahead of everything) before any await, so even a cancelled close sends it, then waited
+        for at most ``close_timeout``; its failure is logged, never raised. Skipped when the link is
+        gone. A cancellation still closes the port and releases it, then propagates."""
+        sent = self._submit_last(last) if last is not None else None
+        self._enter(RobotState.CLOSED)  # wakes callers waiting for a reconnect: they see CLOSED
+        try:
+            if sent is not None:
+                await self._wait_last(sent)
+        finally:
+            await self._close_port()
+
+    def _submit_last(self, command: Command[Any]) -> asyncio.Future[Any] | None:
+        link = self._link
+        if link is None or not self.is_connected:
+            return None  # never opened, lost, reconnecting or closed: nothing to tell the robot
+        try:
+            return link.submit(command, priority=Priority.URGENT)
+        except ConnectionLostError:
+            return None
+
+    async def _wait_last(self, sent: asyncio.Future[Any]) -> None:
+        timeout = self.options.close_timeout
+        try:
+            async with asyncio.timeout(timeout):
+                await sent
+        except ScribblerError as exc:
+            _log.warning("[%s] could not stop the robot before closing: %s", self.port, exc)
+        except TimeoutError:
+            _log.warning("[%s] the robot did not confirm its stop within %g s; closing", self.port, timeout)
+
+    async def _close_port(self) -> None:
+        tasks = [t for t in (self._reinit_task, self._reconnect_task) if t is not None and not t.done()]
         self._reinit_task = self._reconnect_task = None
         keepalive, self._keepalive = self._keepalive, None
-        if keepalive is not None:
-            keepalive.stop()
-            await keepalive.wait_stopped()
-        link = self._link
-        if link is not None:
-            await link.close()
-        self._release_port()
-        self.events.close()
+        try:
+            for task in tasks:
+                task.cancel()
+            if keepalive is not None:
+                keepalive.stop()
+            if tasks:
+                await asyncio.gather(*tasks, return_exceptions=True)
+            if keepalive is not None:
+                await keepalive.wait_stopped()
+            if self._link is not None:
+                await self._link.close()
+        finally:
+            link = self._link
+            if link is not None and link.is_connected:  # cancelled again before the link closed
+                link.declare_lost("closed")
+            self._release_port()
+            self.events.close()
 
     def _release_port(self) -> None:
-        if self._claimed:
-            self._claimed = False
-            release(self.port)
+        held, self._claim = self._claim, None
+        if held is not None:
+            held.release()
+        finalizer, self._finalizer = self._finalizer, None
+        if finalizer is not None:
+            finalizer.detach()
+
+    def _abandoned(self) -> None:
+        """The registry found this robot's event loop closed while its port was open and closed the
+        port's handle itself: the robot is CLOSED (nothing of its old loop can run again)."""
+        self._claim = None
+        self._release_port()
+        self._link = self._keepalive = self._reinit_task = self._reconnect_task = None
+        self._ready_waiters = []  # futures of the closed loop: nothing may resolve them now
+        self._state = RobotState.CLOSED
+        self._sends = False
+        self._bind_send()
 
     # -- loss and reconnect -------------------------------------------------------------------------
 

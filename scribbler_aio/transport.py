@@ -2,15 +2,20 @@
 
 Opens a device path (``/dev/rfcomm0``, ``/dev/cu.Fluke2-0214-Fluke2``, ``COM5``) or any pyserial URL such
 as ``socket://127.0.0.1:PORT`` as an asyncio transport, without blocking the event loop: the port is always
-opened in a worker thread. The default backend is pyserial-asyncio-fast; the original pyserial-asyncio
-also works (``backend="classic"``), and we still open the port off the loop for it.
+opened in a worker thread. Device ports are opened exclusively on POSIX (an advisory ``flock``, pyserial's
+``exclusive=True``; Windows opens COM ports exclusively by itself), so a second program opening the same
+port fails instead of interleaving its bytes with ours. The default backend is pyserial-asyncio-fast;
+the original pyserial-asyncio also works (``backend="classic"``), and we still open the port off the
+loop for it.
 """
 
 from __future__ import annotations
 
 import asyncio
+import errno
 import importlib.util
 import os
+import socket
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -27,6 +32,7 @@ __all__ = [
     "PortInfo",
     "PortOpenError",
     "available_backends",
+    "handle_closer",
     "is_candidate_port",
     "list_port_infos",
     "open_serial",
@@ -63,8 +69,34 @@ def _open_port(port: str, baudrate: int, dtr: bool) -> serial.SerialBase:
     # Myro opens with DTR low: on a Scribbler 2's serial cable a DTR transition resets the robot
     # (protocol.md §1). Ptys and sockets ignore it.
     instance.dtr = dtr
+    if _is_posix_device(instance):
+        instance.exclusive = True  # flock(LOCK_EX | LOCK_NB): a port another program holds fails to open
     instance.open()
     return instance
+
+
+def _is_posix_device(instance: serial.SerialBase) -> bool:
+    """A POSIX serial port or pty (not a URL handler such as ``socket://``, not Windows)."""
+    return sys.platform != "win32" and type(instance).__module__ == "serial.serialposix"
+
+
+def _open_error(port: str, exc: Exception) -> PortOpenError:
+    if isinstance(exc, serial.SerialException) and exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
+        return PortOpenError(f"{port}: in use by another program (it holds the port's exclusive lock)")
+    return PortOpenError(f"{port}: cannot open: {exc}")
+
+
+def handle_closer(transport: asyncio.BaseTransport) -> Callable[[], None] | None:
+    """A function that closes ``transport``'s OS handle without its event loop, for a port whose loop
+    has closed or whose robot was collected unclosed. It references only the handle (never the
+    protocol), so holding it keeps no robot alive."""
+    instance = transport.get_extra_info("serial")
+    if isinstance(instance, serial.SerialBase):
+        return instance.close
+    sock = transport.get_extra_info("socket")
+    if sock is not None:  # asyncio's socket transport closes the descriptor itself when collected
+        return lambda: sock.shutdown(socket.SHUT_RDWR)
+    return None
 
 
 def _close_when_opened(future: asyncio.Future[serial.SerialBase]) -> None:
@@ -102,7 +134,7 @@ async def open_serial(
         except TimeoutError:
             raise PortOpenError(f"{port}: connecting took longer than {open_timeout:g} s") from None
         except (serial.SerialException, OSError, ValueError) as exc:
-            raise PortOpenError(f"{port}: cannot open: {exc}") from exc
+            raise _open_error(port, exc) from exc
         assert isinstance(transport, asyncio.Transport)
         return transport, protocol  # type: ignore[return-value]
     opening = loop.run_in_executor(None, _open_port, port, baudrate, dtr)
@@ -113,7 +145,7 @@ async def open_serial(
         opening.add_done_callback(_close_when_opened)
         raise PortOpenError(f"{port}: opening the port took longer than {open_timeout:g} s") from None
     except (serial.SerialException, OSError, ValueError) as exc:
-        raise PortOpenError(f"{port}: cannot open: {exc}") from exc
+        raise _open_error(port, exc) from exc
     except BaseException:
         opening.add_done_callback(_close_when_opened)
         raise
@@ -149,8 +181,8 @@ def read_size_of(transport: asyncio.BaseTransport) -> int | None:
 
 
 def _reads_plain_fd(instance: serial.SerialBase) -> bool:
-    """A POSIX serial port or pty (not a URL handler, not Windows): readable with one ``os.read``."""
-    return sys.platform != "win32" and type(instance).__module__ == "serial.serialposix"
+    """A POSIX serial port or pty: readable with one ``os.read``."""
+    return _is_posix_device(instance)
 
 
 _ONE_READ: dict[type[Any], type[Any]] = {}

@@ -264,16 +264,13 @@ BAD_ARGS: list[tuple[str, tuple[Any, ...]]] = [
     ("SET_MOTORS", (201, 100)),
     ("SET_MOTORS", (100, 201)),
     ("SET_MOTORS", (-1, 100)),
-    ("SET_MOTORS", (100.0, 100)),
-    ("SET_MOTORS", ("100", 100)),
-    ("SET_MOTORS", (b"\x64", 100)),
+    ("SET_MOTORS", (10**400, 100)),
     ("SET_SINGLE_DATA", (8, 0)),
     ("SET_SINGLE_DATA", (0, 256)),
     ("SET_NAME1", (b"Robbie\0",)),  # 7 bytes
     ("SET_NAME1", (b"Robbie\0\0\0",)),  # 9 bytes
-    ("SET_NAME1", ("Robbie\0\0",)),  # str, not bytes
-    ("SET_NAME2", (12345678,)),
     ("SET_PASS1", (b"",)),
+    ("SEND_IR_MESSAGE", (b"x" * 256,)),
     ("SET_DATA", (bytes(7),)),
     ("SET_ECHO_MODE", (2,)),
     ("SET_LED_ALL", (1, 2, 0)),
@@ -285,7 +282,25 @@ BAD_ARGS: list[tuple[str, tuple[Any, ...]]] = [
 
 @pytest.mark.parametrize(("name", "args"), BAD_ARGS, ids=[f"{n}{a!r}" for n, a in BAD_ARGS])
 def test_bad_argument_values_are_value_errors(name: str, args: tuple[Any, ...]) -> None:
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError) as caught:
+        packet(name, *args)
+    assert len(str(caught.value)) < 100  # a short preview, never the whole value
+
+
+BAD_TYPES: list[tuple[str, tuple[Any, ...]]] = [
+    ("SET_MOTORS", (100.0, 100)),
+    ("SET_MOTORS", ("100", 100)),
+    ("SET_MOTORS", (b"\x64", 100)),
+    ("SET_MOTORS", (None, 100)),
+    ("SET_NAME1", ("Robbie\0\0",)),  # str, not bytes
+    ("SET_NAME2", (12345678,)),
+    ("SEND_IR_MESSAGE", (5,)),  # not five NULs
+]
+
+
+@pytest.mark.parametrize(("name", "args"), BAD_TYPES, ids=[f"{n}{a!r}" for n, a in BAD_TYPES])
+def test_bad_argument_types_are_type_errors(name: str, args: tuple[Any, ...]) -> None:
+    with pytest.raises(TypeError):
         packet(name, *args)
 
 

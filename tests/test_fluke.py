@@ -258,7 +258,7 @@ async def test_lights_ir_camera_settings() -> None:
         before = list(emu.received)
         with pytest.raises(ValueError):
             await robot.set_ir_power(256)
-        with pytest.raises(ValueError):
+        with pytest.raises(TypeError):
             await robot.set_led_back("bright")  # type: ignore[arg-type]
         with pytest.raises(ValueError, match="set_window"):
             await robot.get_window(3)
@@ -300,7 +300,7 @@ async def test_forwardness_drives_the_rewrite_and_the_echo_check() -> None:
         await robot.set_forwardness("fluke")
         assert await robot.get_forwardness() == "fluke"
         assert link.stats.protocol_errors == 0
-        with pytest.raises(ValueError, match="position"):
+        with pytest.raises(ValueError, match="direction"):
             await robot.set_forwardness("backwards")  # type: ignore[arg-type]
 
 

@@ -240,7 +240,8 @@ class Command(Generic[T]):
     def encode(self, *args: ArgValue) -> bytes:
         """The request bytes: robot commands NUL padded to 9, Fluke commands exactly as long as needed.
 
-        Raises ValueError for a wrong argument count or value, before anything is written.
+        Raises ValueError for a wrong argument count or value and TypeError for an argument of the wrong
+        type, before anything is written.
         """
         if not args and not self.params:
             return self.bare_packet

@@ -173,14 +173,11 @@ class LinkState:
         packet: bytes | None = None,
         broadcasts_expected: bool = False,
     ) -> Begun:
-        """Start an exchange: returns the packet to write and registers what its reply looks like.
-        Call it right before writing, with no await between. ``packet`` skips encoding again when the
-        caller already validated the arguments with ``command.encode``. ``broadcasts_expected``: the
-        robot may still be finishing a name broadcast (the first command after connect or a reset),
-        so a broadcast before the echo is not a reset.
-
-        Raises ValueError for bad arguments and RuntimeError while an exchange is under way.
-        """
+        """Start an exchange, right before writing (no await between): the packet, and what its reply
+        looks like, registered. ``packet``: already encoded by the caller. ``broadcasts_expected``:
+        the robot may still be finishing a name broadcast (the first command after connect or a
+        reset), so one before the echo is no reset. Raises TypeError or ValueError for bad arguments,
+        RuntimeError while an exchange is under way."""
         if self._current is not None or self._discarding:
             raise RuntimeError("begin() while an exchange is under way or the line is being discarded")
         if packet is None:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .preview import preview
+
 __all__ = ["ArgValue", "Param"]
 
 ArgValue = int | bytes
@@ -22,23 +24,28 @@ class Param:
     counted: bool = False
 
     def encode(self, value: ArgValue) -> bytes:
-        if self.counted:
+        """The argument's bytes. An int argument also takes a bool, as 0 or 1 (``SET_ECHO_MODE, True``);
+        byte strings take bytes or bytearray. A wrong type raises TypeError, a value out of range (or a
+        byte string of the wrong length) ValueError; neither message holds the whole value."""
+        if self.counted or self.raw:
+            if not isinstance(value, bytes | bytearray):
+                raise TypeError(f"{self.name} must be bytes, got {preview(value)}")
+            n = len(value)  # checked before anything is copied
+            if self.raw and n != self.size:
+                raise ValueError(f"{self.name} must be {self.size} bytes, got {n} bytes")
+            if self.raw:
+                return bytes(value)
             top = self.maximum if self.maximum is not None else (1 << (8 * self.size)) - 1
-            if not isinstance(value, bytes | bytearray) or len(value) > top:
-                raise ValueError(f"{self.name} must be at most {top} bytes, got {value!r}")
-            return len(value).to_bytes(self.size, "big") + bytes(value)
-        if self.raw:
-            if not isinstance(value, bytes | bytearray) or len(value) != self.size:
-                raise ValueError(f"{self.name} must be {self.size} bytes, got {value!r}")
-            return bytes(value)
-        if isinstance(value, bool) or not isinstance(value, int):
-            if isinstance(value, bool):
-                value = int(value)
-            else:
-                raise ValueError(f"{self.name} must be an int, got {value!r}")
+            if n > top:
+                raise ValueError(f"{self.name} must be at most {top} bytes, got {n} bytes")
+            return n.to_bytes(self.size, "big") + bytes(value)
+        if type(value) is not int:
+            if not isinstance(value, int):  # bool and IntEnum are ints
+                raise TypeError(f"{self.name} must be an int, got {preview(value)}")
+            value = int(value)
         top = self.maximum if self.maximum is not None else (1 << (8 * self.size)) - 1
         if not 0 <= value <= top:
-            raise ValueError(f"{self.name} must be in 0..{top}, got {value}")
+            raise ValueError(f"{self.name} must be in 0..{top}, got {preview(value)}")
         return value.to_bytes(self.size, "big")
 
     def wire_size(self, data: bytes) -> int | None:
