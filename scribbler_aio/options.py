@@ -27,8 +27,8 @@ class RobotOptions:
 
     Every time is a finite number of seconds > 0 (``reply_guard`` >= 0; ``keepalive_interval`` may be
     None; ``reconnect_factor`` >= 1, ``reconnect_initial`` <= ``reconnect_max``); ``baudrate`` is an int
-    in 1..BAUDRATE_MAX, ``events_buffer`` an int >= 1, ``retry_reads`` an int >= 0,
-    ``reconnect_attempts`` None or an int >= 1; ``dtr``, ``resync_probe`` and ``reconnect`` are bools.
+    in 1..BAUDRATE_MAX, ``events_buffer`` an int in 1..10**6, ``retry_reads`` an int in 0..100,
+    ``reconnect_attempts`` None or an int in 1..10**6; ``dtr``, ``resync_probe`` and ``reconnect`` are bools.
     A bool is not a number. Anything else raises TypeError (wrong type) or ValueError (out of range)
     when the options are made, before any port is opened.
     """
@@ -72,11 +72,13 @@ class RobotOptions:
             low, high = self.reconnect_initial, self.reconnect_max
             raise ValueError(f"reconnect_max ({high:g}) must be >= reconnect_initial ({low:g})")
         _set(self, "baudrate", integer(self.baudrate, "baudrate", minimum=1, maximum=BAUDRATE_MAX))
-        _set(self, "events_buffer", integer(self.events_buffer, "events_buffer", minimum=1))
-        _set(self, "retry_reads", integer(self.retry_reads, "retry_reads", minimum=0))
+        _set(self, "events_buffer", integer(self.events_buffer, "events_buffer", minimum=1, maximum=10**6))
+        _set(self, "retry_reads", integer(self.retry_reads, "retry_reads", minimum=0, maximum=100))
         if self.reconnect_attempts is not None:
             _set(
-                self, "reconnect_attempts", integer(self.reconnect_attempts, "reconnect_attempts", minimum=1)
+                self,
+                "reconnect_attempts",
+                integer(self.reconnect_attempts, "reconnect_attempts", minimum=1, maximum=10**6),
             )
         for name in ("dtr", "resync_probe", "reconnect"):
             flag(getattr(self, name), name, strict=True)

@@ -352,9 +352,9 @@ OPTION_BAD: dict[str, Bad] = {
     "keepalive_interval": [*TIME_TYPES, *TIME_VALUES, (V, 0)],  # None: no keepalive
     "reconnect_factor": [*TIME_TYPES, (T, None), *TIME_VALUES, (V, 0.5)],
     "baudrate": [*COUNT_TYPES, (T, None), (V, 0), (V, -1), (V, HUGE), (V, 2**31)],
-    "events_buffer": [*COUNT_TYPES, (T, None), (V, 0), (V, -HUGE)],
-    "retry_reads": [*COUNT_TYPES, (T, None), (V, -1), (V, -HUGE)],
-    "reconnect_attempts": [*COUNT_TYPES, (V, 0), (V, -1)],  # None: keep trying
+    "events_buffer": [*COUNT_TYPES, (T, None), (V, 0), (V, -HUGE), (V, HUGE), (V, 10**6 + 1)],
+    "retry_reads": [*COUNT_TYPES, (T, None), (V, -1), (V, -HUGE), (V, HUGE), (V, 101)],
+    "reconnect_attempts": [*COUNT_TYPES, (V, 0), (V, -1), (V, HUGE)],  # None: keep trying
     **{name: [*BOOL_OPTION, (T, None)] for name in ("dtr", "resync_probe", "reconnect")},
     "backend": [(T, 5), (T, True), (T, b"fast"), (V, "turbo"), (V, ""), (V, HUGE_STR)],  # None: the default
 }
