@@ -35,11 +35,42 @@ class LinkCore(asyncio.Protocol):
     """One robot's wire: the exchange under way, its deadline, and what the replies mean."""
 
     __slots__ = (
-        "_busy", "_byte_time", "_closed", "_current", "_guard", "_last_rx", "_log", "_loop", "_lost",
-        "_made", "_now", "_on_broadcast", "_on_lost", "_on_sensors", "_opened", "_out_of_sync",
-        "_port_closed", "_queue", "_recovery", "_reply_timeout", "_retries", "_seq", "_short_read",
-        "_state", "_transport", "_wakeup", "_watchdog", "_watchdog_at", "_worker", "last_sensors",
-        "log", "options", "port", "stats", "warning_limit",
+        "_busy",
+        "_byte_time",
+        "_closed",
+        "_current",
+        "_guard",
+        "_last_rx",
+        "_log",
+        "_loop",
+        "_lost",
+        "_made",
+        "_now",
+        "_on_broadcast",
+        "_on_lost",
+        "_on_sensors",
+        "_opened",
+        "_out_of_sync",
+        "_port_closed",
+        "_queue",
+        "_recovery",
+        "_reply_timeout",
+        "_retries",
+        "_seq",
+        "_short_read",
+        "_state",
+        "_trace",
+        "_transport",
+        "_wakeup",
+        "_watchdog",
+        "_watchdog_at",
+        "_worker",
+        "last_sensors",
+        "log",
+        "options",
+        "port",
+        "stats",
+        "warning_limit",
     )  # fmt: skip
 
     def __init__(
@@ -86,6 +117,8 @@ class LinkCore(asyncio.Protocol):
         self._now: Callable[[], float] = time.monotonic if default_clock else loop.time
         # one warning per cause per second, then a count of the ones held back (resync.py uses it too)
         self.warning_limit = WarningLimiter(self._now)
+        # raw bytes at TRACE level: decided when the link is made (a check per byte read costs)
+        self._trace = _log.isEnabledFor(TRACE)
         self._reply_timeout = options.reply_timeout
         self._retries = options.retry_reads
 
@@ -102,7 +135,7 @@ class LinkCore(asyncio.Protocol):
 
     def data_received(self, data: bytes) -> None:
         self.stats.bytes_in += len(data)
-        if _log.isEnabledFor(TRACE):
+        if self._trace:
             self._log.log(TRACE, "<- %s", data.hex(" "))
         # a read shorter than the read size: the kernel had nothing more, so nothing follows (rule 5)
         events = self._state.receive(data, len(data) < self._short_read)
@@ -174,7 +207,7 @@ class LinkCore(asyncio.Protocol):
         stats = self.stats
         stats.exchanges += 1
         stats.bytes_out += len(packet)
-        if _log.isEnabledFor(TRACE):
+        if self._trace:
             self._log.log(TRACE, "-> %s %s", request.command.name, packet.hex(" "))
         if begun.events:
             self._handle(begun.events)

@@ -20,7 +20,10 @@ from typing import Any
 from ..errors import ScribblerError
 from .parser import Broadcast, Expectation
 
-__all__ = ["Begun", "Completed", "Failed", "Held", "LinkEvent", "ResetHeard", "StrayBytes", "completed"]
+__all__ = [
+    "Begun", "Completed", "Failed", "Held", "LinkEvent", "ResetHeard", "StrayBytes",
+    "completed", "fast_setters",
+]  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True)
@@ -38,6 +41,11 @@ class Completed:
 _SLOTS = vars(Completed)
 _SET_TAG, _SET_VALUE, _SET_SENSORS = (_SLOTS[n].__set__ for n in ("tag", "value", "sensors"))
 _new = object.__new__
+
+
+def fast_setters() -> tuple[Any, Any, Any]:
+    """The slot setters of Completed's tag, value and sensors (a hot path inlining completed())."""
+    return _SET_TAG, _SET_VALUE, _SET_SENSORS
 
 
 def completed(tag: Any, value: Any, sensors: bool = False) -> Completed:

@@ -16,14 +16,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import ProtocolError, RobotResetError
+from ..errors import ProtocolError
 from .commands import GET_INFO, GET_SERIAL_MEM, Command, Target
 from .fluke_facts import ORIENTATION_ADDRESS, fluke_forward_from_mark
 from .link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes, completed
+from .link_events import fast_setters as _fast_setters
 from .models import RobotInfo
 from .parser import Broadcast, Expectation, Garbage, ParserState, Reply, ReplyFailed, ReplyParser
+from .reply_rules import check_trailer, reset_error, reset_in_reply
 from .shapes import NoReply
-from .wire import broadcast_name, find_broadcast
 
 __all__ = [
     "Begun",
@@ -57,6 +58,8 @@ class _HeldReply:
     value: Any
 
 
+_new_event = object.__new__
+_set_tag, _set_value, _set_sensors = _fast_setters()
 _NO_EVENTS: list[LinkEvent] = []  # never appended to: returned for "nothing happened"
 _BODY, _TRAILER = ParserState.BODY, ParserState.TRAILER
 
@@ -96,8 +99,7 @@ class LinkState:
 
     @property
     def fluke_forward(self) -> bool | None:
-        """True: the Fluke rewrites SET_MOTORS; False: it does not; None: not known yet (either echo
-        is accepted)."""
+        """True: the Fluke rewrites SET_MOTORS; False: it does not; None: not known (either is accepted)."""
         return self._fluke_forward
 
     def assume(
@@ -115,8 +117,6 @@ class LinkState:
         if fluke_forward is not None:
             self._fluke_forward = bool(fluke_forward)
         self._expectations.clear()
-
-    # -- state ------------------------------------------------------------------------------------
 
     @property
     def busy(self) -> bool:
@@ -221,7 +221,11 @@ class LinkState:
                         pass  # reported by the general path below, with the reset-in-reply scan
                     else:
                         self._current = None
-                        return [completed(self._tag, value, command.updates_sensors)]
+                        event: Completed = _new_event(Completed)  # as completed(), without the call
+                        _set_tag(event, self._tag)
+                        _set_value(event, value)
+                        _set_sensors(event, command.updates_sensors)
+                        return [event]
                 events: list[LinkEvent] = []
                 self._reply(Reply(current.expectation.echoes[0], body, b""), events, True)
                 return events
@@ -312,7 +316,7 @@ class LinkState:
                     # a broadcast while connected means the robot rebooted: this command is lost
                     self._current = None
                     self.start_discarding()
-                    out.append(Failed(self._tag, _reset_error(current.command, "it broadcast its name")))
+                    out.append(Failed(self._tag, reset_error(current.command, "it broadcast its name")))
                 out.append(ResetHeard(event))
             elif isinstance(event, ReplyFailed):
                 if self._held is not None:
@@ -335,13 +339,15 @@ class LinkState:
         command = current.command
         try:
             if reply.trailer:
-                self._check_trailer(command, reply)
+                check_trailer(command, reply)
             try:
                 value = command.reply.decode(reply.data)
             except ProtocolError as exc:
                 raise ProtocolError(f"{command.name}: {exc}") from exc
         except ProtocolError as error:
-            reset = self._reset_inside(command, reply, out)
+            reset, heard = reset_in_reply(command, reply)
+            if heard is not None:
+                out.append(ResetHeard(heard))
             self.start_discarding()
             out.append(Failed(self._tag, reset or error))
             return
@@ -352,16 +358,6 @@ class LinkState:
         else:
             self._held = _HeldReply(self._tag, command, value)
             out.append(Held(self._tag))
-
-    @staticmethod
-    def _check_trailer(command: Command[Any], reply: Reply) -> None:
-        trailer = reply.trailer[0]
-        # a Scribbler 1 repeats the first data byte for name, password and data reads (§2.1)
-        if trailer != command.opcode and not (reply.data and trailer == reply.data[0]):
-            raise ProtocolError(
-                f"{command.name}: echo-mode trailer {reply.trailer.hex()} is neither the command "
-                "nor the first data byte"
-            )
 
     def _learn(self, command: Command[Any], args: tuple[Any, ...], value: Any) -> None:
         """Modes the reply just proved (before the next command is begun)."""
@@ -378,22 +374,3 @@ class LinkState:
             # GET_INFO: a Fluke in front adds its own "fluke:x.y.z" key to the line (protocol.md §2.3)
             self._via_fluke = RobotInfo.parse(str(value)).fluke_version is not None
             self._expectations.clear()
-
-    def _reset_inside(
-        self, command: Command[Any], reply: Reply, out: list[LinkEvent]
-    ) -> RobotResetError | None:
-        """A robot that reboots after echoing sends its broadcast where the reply data should be: the
-        body reader takes it for data. Recognise it, so the caller gets the real reason and the robot
-        is set up again. The frame may be cut short by the reply's length (its tail follows as stray
-        bytes): the reset is certain, the name then has only the bytes that arrived."""
-        raw = reply.data + reply.trailer
-        found = find_broadcast(raw)
-        if found is None:
-            return None
-        at, frame = found
-        out.append(ResetHeard(Broadcast(broadcast_name(frame or raw[at:]), frame or raw[at:])))
-        return _reset_error(command, "its name broadcast arrived in place of the reply")
-
-
-def _reset_error(command: Command[Any], how: str) -> RobotResetError:
-    return RobotResetError(f"the robot reset during {command.name} ({how}); the command was not replayed")
