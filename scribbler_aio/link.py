@@ -25,7 +25,6 @@ from __future__ import annotations
 import asyncio
 import heapq
 import logging
-from collections.abc import Awaitable
 from typing import Any, TypeVar
 
 from .errors import CommandTimeoutError, ConnectionLostError, ProtocolError, RobotResetError, ScribblerError
@@ -83,14 +82,6 @@ class Link(LinkCore):
             if self._current is None:
                 self._kick()
         return future
-
-    def send(
-        self, command: Command[T], *args: ArgValue, priority: Priority = Priority.NORMAL
-    ) -> Awaitable[T]:
-        """:meth:`request` without a coroutine of its own when no retry applies (the lean path)."""
-        if self._retries and command.idempotent:
-            return self.request(command, *args, priority=priority)
-        return self.submit(command, *args, priority=priority)
 
     async def request(
         self,

@@ -55,7 +55,6 @@ class LinkCore(asyncio.Protocol):
         "_queue",
         "_recovery",
         "_reply_timeout",
-        "_retries",
         "_seq",
         "_short_read",
         "_state",
@@ -120,7 +119,6 @@ class LinkCore(asyncio.Protocol):
         # raw bytes at TRACE level: decided when the link is made (a check per byte read costs)
         self._trace = _log.isEnabledFor(TRACE)
         self._reply_timeout = options.reply_timeout
-        self._retries = options.retry_reads
 
     # -- asyncio.Protocol ---------------------------------------------------------------------------
 

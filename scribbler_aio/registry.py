@@ -18,13 +18,13 @@ import asyncio
 import contextlib
 import ipaddress
 import os
-import socket
 import warnings
 import weakref
 from collections.abc import Callable
 from urllib.parse import urlsplit
 
 from .errors import ScribblerError
+from .transport import lookup_addresses
 
 __all__ = ["PortClaim", "claim", "is_claimed", "owned_ports", "release", "resolve"]
 
@@ -143,12 +143,8 @@ async def resolve(port: str, timeout: float) -> None:  # noqa: ASYNC109 - a boun
     _, host, number = network
     if _address(host) is not None or host in _resolved:
         return
-    try:
-        async with asyncio.timeout(timeout):
-            infos = await asyncio.get_running_loop().getaddrinfo(host, number, type=socket.SOCK_STREAM)
-    except (OSError, TimeoutError):
-        return
-    found = frozenset(a for a in (_address(str(info[4][0])) for info in infos) if a is not None)
+    looked_up = await lookup_addresses(host, number, timeout)
+    found = frozenset(a for a in (_address(text) for text in looked_up) if a is not None)
     if found:
         if len(_resolved) >= _CACHE_SIZE:
             _resolved.pop(next(iter(_resolved)))

@@ -35,6 +35,7 @@ __all__ = [
     "handle_closer",
     "is_candidate_port",
     "list_port_infos",
+    "lookup_addresses",
     "open_serial",
     "read_size_of",
 ]
@@ -166,6 +167,17 @@ async def open_serial(
 
 
 READ_SIZE = 4096  # bytes per read: a whole Fluke picture chunk, and far above any robot reply
+
+
+async def lookup_addresses(host: str, port: int, timeout: float) -> list[str]:  # noqa: ASYNC109
+    """The addresses a network port's host name resolves to (the loop's resolver, in a thread), at
+    most ``timeout`` seconds; empty when the look-up fails (the open reports that)."""
+    try:
+        async with asyncio.timeout(timeout):
+            infos = await asyncio.get_running_loop().getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except (OSError, TimeoutError):
+        return []
+    return [str(info[4][0]) for info in infos]
 
 
 def read_size_of(transport: asyncio.BaseTransport) -> int | None:
