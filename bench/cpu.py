@@ -18,11 +18,12 @@ emulator, with the bare floor on the same port.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import dataclasses
 import time
-from collections.abc import Awaitable, Callable
+from collections.abc import AsyncIterator, Awaitable, Callable
 
-from scribbler_aio import RobotOptions
+from scribbler_aio import Robot, RobotOptions
 
 from ._common import (
     OPTIONS,
@@ -62,6 +63,20 @@ async def bare_exchanges(port: str, count: int) -> tuple[float, float]:
         await client.close()
 
 
+@contextlib.asynccontextmanager
+async def robot_and_bare(count: int) -> AsyncIterator[tuple[Robot, BareClient]]:
+    """A robot and a bare client on two ptys of one unpaced responder, both warmed up."""
+    async with responder_fleet(1, 2) as (proc,), connected(proc.ports[:1]) as (robot,):
+        client = await BareClient.open(proc.ports[1])
+        try:
+            for _ in range(min(200, count)):
+                await robot.get_all()
+                await client.get_all()
+            yield robot, client
+        finally:
+            await client.close()
+
+
 async def _cpu_per_call(call: Callable[[], Awaitable[object]], count: int) -> float:
     """Client CPU microseconds per ``await call()``, ``count`` in a row."""
     start = time.process_time()
@@ -76,27 +91,20 @@ async def _library_vs_bare(section: Section, loop_name: str, count: int, repeats
     ratio = section.add(
         Figure(f"{loop_name}: library / bare", "ratio", target="" if loop_name == "uvloop" else RATIO_TARGET)
     )
-    async with responder_fleet(1, 2) as (proc,), connected(proc.ports[:1]) as (robot,):
-        client = await BareClient.open(proc.ports[1])
-        try:
-            for _ in range(min(200, count)):
-                await robot.get_all()
-                await client.get_all()
-            for _ in range(repeats):
-                # interleaved in slices, so a burst of load on this shared machine hits both alike
-                lib = b = 0.0
-                for i in range(SLICES):
-                    if i % 2:
-                        b += await _cpu_per_call(client.get_all, count // SLICES)
-                        lib += await _cpu_per_call(robot.get_all, count // SLICES)
-                    else:
-                        lib += await _cpu_per_call(robot.get_all, count // SLICES)
-                        b += await _cpu_per_call(client.get_all, count // SLICES)
-                library.values.append(lib / SLICES)
-                bare.values.append(b / SLICES)
-                ratio.values.append(lib / b)
-        finally:
-            await client.close()
+    async with robot_and_bare(count) as (robot, client):
+        for _ in range(repeats):
+            # interleaved in slices, so a burst of load on this shared machine hits both alike
+            lib = b = 0.0
+            for i in range(SLICES):
+                if i % 2:
+                    b += await _cpu_per_call(client.get_all, count // SLICES)
+                    lib += await _cpu_per_call(robot.get_all, count // SLICES)
+                else:
+                    lib += await _cpu_per_call(robot.get_all, count // SLICES)
+                    b += await _cpu_per_call(client.get_all, count // SLICES)
+            library.values.append(lib / SLICES)
+            bare.values.append(b / SLICES)
+            ratio.values.append(lib / b)
 
 
 async def _count_per_call(
@@ -117,21 +125,14 @@ async def _iterations(section: Section, count: int, repeats: int, selects: Calla
     lib_cb = section.add(Figure("library: callbacks per command", "n"))
     bare_iter = section.add(Figure("bare asyncio.Protocol: loop iterations per command", "n"))
     bare_cb = section.add(Figure("bare asyncio.Protocol: callbacks per command", "n"))
-    async with responder_fleet(1, 2) as (proc,), connected(proc.ports[:1]) as (robot,):
-        client = await BareClient.open(proc.ports[1])
-        try:
-            for _ in range(min(200, count)):
-                await robot.get_all()
-                await client.get_all()
-            for _ in range(repeats):
-                it, cb = await _count_per_call(robot.get_all, count, selects)
-                lib_iter.values.append(it)
-                lib_cb.values.append(cb)
-                it, cb = await _count_per_call(client.get_all, count, selects)
-                bare_iter.values.append(it)
-                bare_cb.values.append(cb)
-        finally:
-            await client.close()
+    async with robot_and_bare(count) as (robot, client):
+        for _ in range(repeats):
+            it, cb = await _count_per_call(robot.get_all, count, selects)
+            lib_iter.values.append(it)
+            lib_cb.values.append(cb)
+            it, cb = await _count_per_call(client.get_all, count, selects)
+            bare_iter.values.append(it)
+            bare_cb.values.append(cb)
 
 
 def _run_lean(config: Config) -> list[Section]:

@@ -4,7 +4,6 @@ anything is opened or transferred. Each case runs ``python -m scribbler_aio`` in
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import time
@@ -16,21 +15,14 @@ import pytest
 from scribbler_aio.cli import CommandLineError, check_port
 from scribbler_aio.picture import PillowRequiredError, check_save_path
 
-ROOT = Path(__file__).resolve().parent.parent
+from .test_cli_and_docs import run_cli as run_cli_plain
+
 FAST_FAIL = 20.0  # generous: interpreter start-up on a loaded machine, never a transfer's timing
 
 
 def run_cli(*args: str) -> tuple[subprocess.CompletedProcess[str], float]:
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
     started = time.monotonic()
-    done = subprocess.run(
-        [sys.executable, "-m", "scribbler_aio", *args],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        env=env,
-        check=False,
-    )
+    done = run_cli_plain(*args)
     return done, time.monotonic() - started
 
 
