@@ -1,8 +1,8 @@
 """Find robots, then connect to all of them.
 
-    python examples/discover.py            # emulated robots: two broadcast, two are silent
-    python examples/discover.py --scan     # the candidate serial ports of this machine
-    python examples/discover.py /dev/rfcomm0 /dev/rfcomm1
+    python examples/discover.py                # emulated robots: two broadcast, two are silent
+    python examples/discover.py --scan         # the candidate serial ports of this machine
+    python examples/discover.py --port /dev/rfcomm0 --port /dev/rfcomm1
 
 Listening never writes a byte; only robots that broadcast their name (old firmware, or the EEPROM flag
 set) are heard. ``probe=True`` then asks the silent ports (GET_INFO and the name); that writes to them and
@@ -12,43 +12,29 @@ stops any broadcast, and it is the only way to find a robot behind a Fluke.
 from __future__ import annotations
 
 import argparse
-import asyncio
 import contextlib
 import sys
-from collections.abc import AsyncIterator, Sequence
+from typing import Any
 
-from scribbler_aio import Fleet, ProbedAnnouncement, discover, list_ports
-from scribbler_aio.emulator import Emulator, EmulatorConfig
+from scribbler_aio import Fleet, ProbedAnnouncement, ScribblerError, discover, list_ports
+from scribbler_aio.script import robot_ports, run_script, script_parser
 
-
-@contextlib.asynccontextmanager
-async def emulated() -> AsyncIterator[list[str]]:
-    configs = [
-        EmulatorConfig(robot="scribbler", broadcast=True, broadcast_interval=0.2, name="Loud1"),
-        EmulatorConfig(robot="scribbler2", name="Quiet2"),
-        EmulatorConfig(robot="scribbler2", broadcast=True, broadcast_interval=0.2, name="Loud3"),
-        EmulatorConfig(robot="scribbler", name="Quiet4"),
-    ]
-    async with contextlib.AsyncExitStack() as stack:
-        yield [await stack.enter_async_context(Emulator(c).serve_pty()) for c in configs]
+# two robots broadcast their names, two are silent (as a robot behind a Fluke is)
+EMULATED: list[dict[str, Any]] = [
+    {"robot": "scribbler", "broadcast": True, "broadcast_interval": 0.2, "name": "Loud1"},
+    {"robot": "scribbler2", "name": "Quiet2"},
+    {"robot": "scribbler2", "broadcast": True, "broadcast_interval": 0.2, "name": "Loud3"},
+    {"robot": "scribbler", "name": "Quiet4"},
+]
 
 
-async def main(argv: Sequence[str]) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("ports", nargs="*", help="ports to look at (default: emulated robots)")
-    parser.add_argument("--scan", action="store_true", help="look at this machine's candidate ports")
-    parser.add_argument("--timeout", type=float, default=3.0, help="seconds to listen (default 3)")
-    args = parser.parse_args(argv)
-
+async def main(args: argparse.Namespace) -> int:
     async with contextlib.AsyncExitStack() as stack:
         if args.scan:
             ports = await list_ports()
             print(f"Candidate ports: {', '.join(ports) or 'none'}")
-        elif args.ports:
-            ports = args.ports
         else:
-            ports = await stack.enter_async_context(emulated())
-            print(f"No ports given: using {len(ports)} emulated robots")
+            ports = await stack.enter_async_context(robot_ports(args.port, EMULATED))
 
         found = await discover(ports, timeout=args.timeout, probe=True)
         heard = [a for a in found if not isinstance(a, ProbedAnnouncement)]
@@ -57,6 +43,8 @@ async def main(argv: Sequence[str]) -> int:
         print(f"probe found {len(probed)} more: " + ", ".join(f"{a.name} on {a.port}" for a in probed))
         for port, error in found.failures.items():
             print(f"{port}: {error}")
+        if not found.ports:
+            raise ScribblerError(f"no robot found on {', '.join(ports) or 'any port'}")
 
         async with Fleet.connect(found.ports) as fleet:
             print(f"connected {len(fleet)}: " + ", ".join(f"{r.name} ({r.model})" for r in fleet))
@@ -71,4 +59,10 @@ async def main(argv: Sequence[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(asyncio.run(main(sys.argv[1:])))
+    parser = script_parser(__doc__, several=True)
+    parser.add_argument("--scan", action="store_true", help="look at this machine's candidate ports")
+    parser.add_argument("--timeout", type=float, default=3.0, help="seconds to listen (default 3)")
+    args = parser.parse_args()
+    if args.scan and args.port:
+        parser.error("give --scan or --port, not both")
+    sys.exit(run_script(lambda: main(args), debug=args.debug))

@@ -1,7 +1,7 @@
 """Several robots dancing in a pattern from one event loop.
 
-    python examples/fleet_dance.py                    # five emulated robots on ptys
-    python examples/fleet_dance.py /dev/rfcomm0 /dev/rfcomm1 COM5
+    python examples/fleet_dance.py                    # five emulated robots
+    python examples/fleet_dance.py --port /dev/rfcomm0 --port /dev/rfcomm1 --port COM5
 
 Every robot has its own port, queue and errors: a robot that fails to connect, or drops out, is reported
 and the others dance on.
@@ -9,27 +9,20 @@ and the others dance on.
 
 from __future__ import annotations
 
-import argparse
 import asyncio
-import contextlib
 import sys
-from collections.abc import AsyncIterator, Sequence
+from collections.abc import Sequence
+from typing import Any
 
-from scribbler_aio import Fleet, Robot, RobotResult
-from scribbler_aio.emulator import Emulator, EmulatorConfig
+from scribbler_aio import Fleet, Robot, RobotResult, ScribblerError
+from scribbler_aio.script import robot_ports, run_script, script_parser
 
 CHORD = [262, 330, 392, 523, 659]  # C E G C E: one note per robot, round-robin
 
 
-@contextlib.asynccontextmanager
-async def emulated(count: int) -> AsyncIterator[list[str]]:
-    """``count`` emulated robots, Scribbler 1 and 2 alternating, each on its own pty."""
-    async with contextlib.AsyncExitStack() as stack:
-        ports = []
-        for i in range(count):
-            config = EmulatorConfig(robot="scribbler2" if i % 2 else "scribbler", name=f"Dancer{i + 1}")
-            ports.append(await stack.enter_async_context(Emulator(config).serve_pty()))
-        yield ports
+def emulated(count: int) -> list[dict[str, Any]]:
+    """``count`` emulated robots, Scribbler 1 and 2 alternating."""
+    return [{"robot": "scribbler2" if i % 2 else "scribbler", "name": f"Dancer{i + 1}"} for i in range(count)]
 
 
 def report(step: str, results: dict[str, RobotResult[None]]) -> None:
@@ -77,27 +70,22 @@ async def dance(fleet: Fleet) -> None:
     report("bow", await fleet.each(bow))
 
 
-async def main(argv: Sequence[str]) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("ports", nargs="*", help="robot ports (default: five emulated robots)")
-    parser.add_argument("--robots", type=int, default=5, help="how many emulated robots (default 5)")
-    args = parser.parse_args(argv)
-
-    async with contextlib.AsyncExitStack() as stack:
-        ports = args.ports or await stack.enter_async_context(emulated(args.robots))
-        if not args.ports:
-            print(f"No ports given: dancing with {len(ports)} emulated robots")
-        async with Fleet.connect(ports) as fleet:
-            for port, error in fleet.failures.items():
-                print(f"{port}: not dancing: {error}")
-            print(f"{len(fleet)} robots connected: {', '.join(robot.name for robot in fleet)}")
-            if not fleet:
-                return 1
-            await dance(fleet)
-            total = sum(robot.stats.completed for robot in fleet)
-            print(f"{total} commands completed, {sum(r.stats.timeouts for r in fleet)} timeouts")
-    return 0
+async def main(ports: Sequence[str], robots: int) -> None:
+    async with robot_ports(ports, emulated(robots)) as where, Fleet.connect(where) as fleet:
+        for port, error in fleet.failures.items():
+            print(f"{port}: not dancing: {error}")
+        if not fleet:
+            raise ScribblerError(f"no robot connected on {', '.join(where)}")
+        print(f"{len(fleet)} robots connected: {', '.join(robot.name for robot in fleet)}")
+        await dance(fleet)
+        total = sum(robot.stats.completed for robot in fleet)
+        print(f"{total} commands completed, {sum(r.stats.timeouts for r in fleet)} timeouts")
 
 
 if __name__ == "__main__":
-    sys.exit(asyncio.run(main(sys.argv[1:])))
+    parser = script_parser(__doc__, several=True)
+    parser.add_argument("--robots", type=int, default=5, help="how many emulated robots (default 5)")
+    args = parser.parse_args()
+    if not 1 <= args.robots <= 20:
+        parser.error(f"--robots must be 1 to 20, got {args.robots}")
+    sys.exit(run_script(lambda: main(args.port, args.robots), debug=args.debug))

@@ -2,7 +2,7 @@
 
     python examples/sensor_server.py                  # emulated robot, http://127.0.0.1:8080/sensors
     python examples/sensor_server.py --port /dev/rfcomm0 --http 8080
-    python examples/sensor_server.py --once           # serve, fetch /sensors once, print it, exit
+    python examples/sensor_server.py --once           # serve, fetch /sensors 5 times at once, exit
 
 The robot and the server share one event loop: any number of HTTP requests may ask for readings at the
 same time; the robot's link serialises them on the wire. Only the standard library is used, so the same
@@ -11,26 +11,14 @@ pattern drops into aiohttp, FastAPI or a GUI's event loop unchanged.
 
 from __future__ import annotations
 
-import argparse
 import asyncio
-import contextlib
 import dataclasses
 import json
-from collections.abc import AsyncIterator
+import sys
 
 import scribbler_aio
 from scribbler_aio import Robot, ScribblerError
-
-
-@contextlib.asynccontextmanager
-async def robot_port(port: str | None) -> AsyncIterator[str]:
-    if port is not None:
-        yield port
-        return
-    from scribbler_aio.emulator import emulated_port
-
-    async with emulated_port(robot="scribbler2") as emulated:
-        yield emulated
+from scribbler_aio.script import robot_port, run_script, script_parser
 
 
 async def handle(robot: Robot, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
@@ -70,8 +58,11 @@ async def fetch(host: str, port: int, path: str) -> str:
 
 
 async def main(port: str | None, http_port: int, once: bool) -> None:
-    async with robot_port(port) as where, scribbler_aio.connect(where) as robot:
-        server = await asyncio.start_server(lambda r, w: handle(robot, r, w), "127.0.0.1", http_port)
+    async with robot_port(port, robot="scribbler2") as where, scribbler_aio.connect(where) as robot:
+        try:
+            server = await asyncio.start_server(lambda r, w: handle(robot, r, w), "127.0.0.1", http_port)
+        except OSError as exc:
+            raise OSError(f"cannot serve HTTP on 127.0.0.1:{http_port}: {exc.strerror or exc}") from exc
         bound = server.sockets[0].getsockname()[1]
         async with server:
             if once:
@@ -85,10 +76,11 @@ async def main(port: str | None, http_port: int, once: bool) -> None:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--port", help="the robot's serial port (default: an emulated robot)")
+    parser = script_parser(__doc__)
     parser.add_argument("--http", type=int, default=8080, help="HTTP port (0 picks a free one)")
     parser.add_argument("--once", action="store_true", help="fetch /sensors five times at once, then exit")
     args = parser.parse_args()
-    with contextlib.suppress(KeyboardInterrupt):
-        asyncio.run(main(args.port, 0 if args.once else args.http, args.once))
+    if not 0 <= args.http <= 65535:
+        parser.error(f"--http must be a TCP port (0 to 65535), got {args.http}")
+    status = run_script(lambda: main(args.port, 0 if args.once else args.http, args.once), debug=args.debug)
+    sys.exit(0 if status == 130 else status)  # Ctrl-C is how the server is meant to stop

@@ -17,6 +17,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.pop("SCRIBBLER_PORT", None)  # a robot named for the hardware tests: these use the emulator
     return subprocess.run(
         [sys.executable, "-m", "scribbler_aio", *args],
         capture_output=True,

@@ -1,13 +1,10 @@
-"""Many robots from one event loop: Fleet over real ptys, per-robot isolation, and the examples."""
+"""Many robots from one event loop: Fleet over real ptys and per-robot isolation (the fleet examples are
+run by tests/test_examples.py)."""
 
 from __future__ import annotations
 
 import asyncio
 import dataclasses
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
@@ -27,8 +24,6 @@ from scribbler_aio.emulator import EmulatorConfig
 
 from .conftest import FAST
 from .swarm import dead_pty, sensors_for, swarm, wait_for
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def configs(count: int) -> list[EmulatorConfig]:
@@ -185,37 +180,6 @@ async def test_nothing_is_shared_between_robots() -> None:
         assert (b.emulator.bytes_in, len(b.emulator.received)) == before_b
         assert await robot_b.get_name() == "Fleet01"
         assert await robot_a.get_name() == "OnlyA"
-
-
-# -- the examples -------------------------------------------------------------------------------------
-
-
-def run_example(name: str, *args: str) -> subprocess.CompletedProcess[str]:
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    return subprocess.run(
-        [sys.executable, str(ROOT / "examples" / name), *args],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        env=env,
-        check=False,
-    )
-
-
-def test_fleet_dance_example_runs_against_five_emulated_robots() -> None:
-    result = run_example("fleet_dance.py")
-    assert result.returncode == 0, result.stderr
-    assert "5 robots connected" in result.stdout
-    assert "Traceback" not in result.stderr
-
-
-def test_discover_example_finds_and_connects_emulated_robots() -> None:
-    result = run_example("discover.py")
-    assert result.returncode == 0, result.stderr
-    out = result.stdout
-    assert "heard 2 robots" in out
-    assert "probe found 2 more" in out
-    assert "connected 4" in out
 
 
 def test_fleet_connect_checks_its_arguments() -> None:

@@ -2,115 +2,35 @@
 
 Both deliver host bytes to ``on_data`` from event-loop callbacks and take host-bound bytes with a
 non-blocking ``write``. A robot keeps transmitting when nobody listens, so each keeps a bounded backlog
-and drops the oldest bytes beyond it rather than growing without end.
+and drops the oldest bytes beyond it rather than growing without end. The pty endpoint lives in
+``pty_endpoint.py`` and is imported only where a pty is served: Windows has no ``termios``, and the
+emulator serves TCP there (:func:`pty_available`).
 """
 
 from __future__ import annotations
 
 import asyncio
+import importlib
 import logging
 import os
-import termios
-import tty
 from collections.abc import Callable
 
-__all__ = ["PtyEndpoint", "TcpEndpoint", "parse_tcp_address"]
+__all__ = ["TcpEndpoint", "parse_tcp_address", "pty_available"]
 
 logger = logging.getLogger(__name__)
 
-MAX_BACKLOG = 64 * 1024
+MAX_BACKLOG = 2 * 1024 * 1024  # a Fluke 2's largest reply (a 1280x800 frame or window) is 1 MB
 
 
-class PtyEndpoint:
-    """A pty pair: clients open :attr:`port` (the follower); the emulator uses the controller.
-
-    Both ends are raw before anyone can open the follower, and the emulator keeps its own follower fd
-    open, so a client closing the port never makes the controller fail with EIO.
-    """
-
-    def __init__(self, on_data: Callable[[bytes], None]) -> None:
-        self._loop = asyncio.get_running_loop()
-        self._on_data = on_data
-        controller, follower = os.openpty()
-        try:
-            for fd in (controller, follower):
-                tty.setraw(fd, termios.TCSANOW)
-            os.set_blocking(controller, False)
-            self.port = os.ttyname(follower)
-        except BaseException:
-            os.close(controller)
-            os.close(follower)
-            raise
-        self._controller = controller
-        self._follower = follower
-        self._backlog = bytearray()
-        self._dropped = 0
-        self._closed = False
-        self._loop.add_reader(controller, self._on_readable)
-
-    def write(self, data: bytes) -> None:
-        if self._closed or not data:
-            return
-        if self._backlog:
-            self._queue(data)
-            return
-        try:
-            written = os.write(self._controller, data)
-        except BlockingIOError:
-            written = 0
-        except OSError as exc:
-            logger.warning("%s: write failed: %s", self.port, exc)
-            return
-        if written < len(data):
-            self._queue(data[written:])
-            self._loop.add_writer(self._controller, self._on_writable)
-
-    def hang_up(self) -> None:
-        """The dongle goes away: the client's reads fail (EIO) and the port path disappears."""
-        self.close()
-
-    def close(self) -> None:
-        if self._closed:
-            return
-        self._closed = True
-        self._loop.remove_reader(self._controller)
-        self._loop.remove_writer(self._controller)
-        os.close(self._controller)
-        os.close(self._follower)
-
-    def _queue(self, data: bytes) -> None:
-        self._backlog += data
-        excess = len(self._backlog) - MAX_BACKLOG
-        if excess > 0:
-            del self._backlog[:excess]
-            if not self._dropped:
-                logger.warning("%s: nobody reads the port, dropping the oldest output", self.port)
-            self._dropped += excess
-
-    def _on_writable(self) -> None:
-        try:
-            written = os.write(self._controller, self._backlog)
-        except BlockingIOError:
-            return
-        except OSError as exc:
-            logger.warning("%s: write failed: %s", self.port, exc)
-            written = len(self._backlog)
-        del self._backlog[:written]
-        if not self._backlog:
-            self._dropped = 0
-            self._loop.remove_writer(self._controller)
-
-    def _on_readable(self) -> None:
-        try:
-            data = os.read(self._controller, 4096)
-        except BlockingIOError:
-            return
-        except OSError as exc:  # not expected while we hold the follower open
-            logger.warning("%s: read failed, no longer reading: %s", self.port, exc)
-            self._loop.remove_reader(self._controller)
-            return
-        if data:
-            self._on_data(data)
+def pty_available() -> bool:
+    """Whether this system can serve the emulator on a pty (POSIX with ``termios``); else it serves TCP."""
+    if os.name == "nt" or not hasattr(os, "openpty"):
+        return False
+    try:
+        importlib.import_module(".pty_endpoint", __package__)
+    except ImportError:
+        return False
+    return True
 
 
 class _ClientProtocol(asyncio.Protocol):
