@@ -17,15 +17,17 @@ from .errors import (
     CommandTimeoutError,
     ConnectionLostError,
     FlukeRequiredError,
+    FlukeUnsupportedError,
     PortOpenError,
     ProtocolError,
     RobotResetError,
+    Scribbler2RequiredError,
     ScribblerError,
 )
 from .lifecycle import RobotState
 from .options import RobotOptions
 from .protocol import commands
-from .protocol.models import Announcement, BinarySensors, RobotInfo, SensorReading
+from .protocol.models import Announcement, BinarySensors, MotorStats, RobotInfo, SensorReading
 
 if TYPE_CHECKING:
     from .discovery import (
@@ -37,12 +39,14 @@ if TYPE_CHECKING:
         list_ports,
         watch,
     )
+    from .emulated_robot import EmulatedRobot, emulated
     from .events import BroadcastHeard, ConnectionLost, Reconnected, Reconnecting, Reinitialized, RobotEvent
     from .fleet import Fleet, RobotResult
     from .link import LinkStats
+    from .picture import Picture, PictureDecodeError, PillowRequiredError
     from .robot import Robot, connect
 
-__version__ = "0.1.0.dev0"
+__version__ = "0.2.0.dev0"
 
 # A library configures no logging: without this, Python's last-resort handler would print our warnings
 # (a garbage flood's, say) to stderr when the application has set up no logging of its own.
@@ -66,6 +70,11 @@ _LAZY = {
     "Fleet": ".fleet",
     "RobotResult": ".fleet",
     "LinkStats": ".link",
+    "Picture": ".picture",
+    "PictureDecodeError": ".picture",
+    "PillowRequiredError": ".picture",
+    "EmulatedRobot": ".emulated_robot",
+    "emulated": ".emulated_robot",
     "Robot": ".robot",
     "connect": ".robot",
 }
@@ -88,9 +97,15 @@ __all__ = [
     "ConnectionLost",
     "ConnectionLostError",
     "DiscoveryResult",
+    "EmulatedRobot",
     "Fleet",
     "FlukeRequiredError",
+    "FlukeUnsupportedError",
     "LinkStats",
+    "MotorStats",
+    "Picture",
+    "PictureDecodeError",
+    "PillowRequiredError",
     "PortOpenError",
     "ProbedAnnouncement",
     "ProtocolError",
@@ -105,12 +120,14 @@ __all__ = [
     "RobotOptions",
     "RobotResult",
     "RobotState",
+    "Scribbler2RequiredError",
     "ScribblerError",
     "SensorReading",
     "__version__",
     "commands",
     "connect",
     "discover",
+    "emulated",
     "find_robot",
     "list_ports",
     "watch",

@@ -11,9 +11,11 @@ __all__ = [
     "CommandTimeoutError",
     "ConnectionLostError",
     "FlukeRequiredError",
+    "FlukeUnsupportedError",
     "PortOpenError",
     "ProtocolError",
     "RobotResetError",
+    "Scribbler2RequiredError",
     "ScribblerError",
 ]
 
@@ -36,6 +38,16 @@ class ProtocolError(ScribblerError, ValueError):
 
 class FlukeRequiredError(ScribblerError):
     """The command needs an IPRE Fluke dongle and this robot is connected without one."""
+
+
+class Scribbler2RequiredError(ScribblerError):
+    """The command exists only on a Scribbler 2 (encoders, odometry, moves and turns, microphone...) and
+    this robot is a Scribbler 1; nothing was sent."""
+
+
+class FlukeUnsupportedError(ScribblerError):
+    """The connected Fluke cannot do this: a Fluke 2 feature asked of a Fluke 1, or a Fluke 1 feature
+    the Fluke 2 does not have (its left and right obstacle sensors, raw frames). Nothing was written."""
 
 
 class PortOpenError(ScribblerError, ConnectionError):

@@ -6,6 +6,10 @@ and ``execute()`` from its host, and gives the host :meth:`FlukeMixin.set_up_flu
 runs. Fluke commands share the robot's link, so they are serialised with robot commands and can never
 corrupt each other. Every method raises :class:`FlukeRequiredError` before writing anything when the
 robot was connected without a Fluke.
+
+Behind a Fluke 2 the same methods speak its dialect (docs/fluke2.md): the link sends the Fluke 2's
+rows of the command table (16-bit windows, 3-byte run lengths, scaled blobs), and what a Fluke 2 lacks
+raises :class:`FlukeUnsupportedError`. Its own features are in :mod:`scribbler_aio.fluke2`.
 """
 
 from __future__ import annotations
@@ -16,10 +20,13 @@ from typing import TYPE_CHECKING, Any, Literal, TypeVar, get_args, overload
 
 from .arguments import bytes_like, choice, flag, integer, number, preview
 from .errors import FlukeRequiredError
+from .fluke2 import Fluke2Mixin
 from .picture import Picture, PictureMode, picture_from_jpeg, picture_from_vyuy
 from .protocol import commands as cmds
-from .protocol.codecs import ArgValue
+from .protocol.codecs import ArgValue, Param
 from .protocol.commands import Command
+from .protocol.dialect import DIRECT, Dialect, dialect_for
+from .protocol.fluke2_facts import START_SIZE, PictureSize
 from .protocol.fluke_facts import (
     BATTERY_DIVISOR,
     BLOB_DEFAULT,
@@ -33,10 +40,9 @@ from .protocol.fluke_facts import (
     ORIENTATION_ADDRESS,
     RLE_DELAY,
     RLE_FIELDS,
-    WINDOW_FIELDS,
     fluke_forward_from_mark,
 )
-from .protocol.models import JpegScan, Window
+from .protocol.models import JpegScan, RobotInfo, Window
 
 __all__ = ["BATTERY_DIVISOR", "BRIGHT_WINDOWS", "FlukeMixin", "Forwardness", "Window"]
 
@@ -61,6 +67,8 @@ class _FlukeSession:
 
     jpeg_headers: dict[int, bytes] = field(default_factory=dict)  # by header opcode, fetched once
     windows: dict[int, Window] = field(default_factory=dict)
+    dialect: Dialect = DIRECT  # from the Fluke's version in GET_INFO (protocol/dialect.py)
+    picture: PictureSize | None = None  # a Fluke 2's current picture size (None: the dialect's fixed one)
 
 
 _PICTURE_MODES: dict[str, PictureMode] = {mode: mode for mode in get_args(PictureMode)}
@@ -77,13 +85,21 @@ def _pick(position: object, table: dict[str, T], what: str = "position") -> T:
     return choice(table, position, what)
 
 
-class FlukeMixin:
+def _top(param: Param) -> int:
+    """The largest value a (unsigned) table argument takes."""
+    return param.maximum if param.maximum is not None else (1 << (8 * param.size)) - 1
+
+
+class FlukeMixin(Fluke2Mixin):
     """Fluke methods of :class:`~scribbler_aio.robot.Robot`; they use the robot's link."""
 
     _fluke_session: _FlukeSession | None = None
 
     if TYPE_CHECKING:
         port: str
+
+        @property
+        def info(self) -> RobotInfo: ...
 
         @property
         def has_fluke(self) -> bool: ...
@@ -105,18 +121,32 @@ class FlukeMixin:
             self._fluke_session = _FlukeSession()
         return self._fluke_session
 
+    @property
+    def fluke_version(self) -> str | None:
+        """The Fluke's firmware version from GET_INFO (``"2.9.1"``, ``"3.0.9"``), None without one;
+        ``info.fluke_dialect`` says which Fluke it is."""
+        return self.info.fluke_version
+
     async def set_up_fluke(self) -> None:
         """Myro's Fluke set-up (protocol.md §4.1, Appendix A): camera registers, the three brightness
         windows, IR power, the blob colour box; then the orientation, so SET_MOTORS echoes are checked
-        exactly. Connect runs it; call it again to restore those defaults. Nothing without a Fluke."""
-        self._fluke_session = _FlukeSession()
+        exactly. A Fluke 2 gets its own forms (docs/fluke2.md): Calico's picture size "small" first,
+        windows of that size in 16-bit coordinates, no IR power. Connect runs it; call it again to
+        restore those defaults. Nothing without a Fluke."""
+        dialect, version = dialect_for(self.info.fluke_version)
+        self._fluke_session = _FlukeSession(dialect=dialect)
         if not self.has_fluke:
             return
+        if version is not None and version.warning:
+            _log.warning("[%s] %s", self.port, version.warning)
         await self.set_camera_param(CAMERA_COMA, COMA_DEFAULT)
         await self.set_camera_param(CAMERA_COMB, COMB_DEFAULT)
-        for index, window in enumerate(BRIGHT_WINDOWS):
-            await self.set_window(index, window)
-        await self.set_ir_power(DONGLE_IR_DEFAULT)
+        if dialect.picture_sizes:
+            await self.set_picture_size(START_SIZE)  # and the brightness windows of that size
+        else:
+            await self._set_bright_windows()  # for 256x192: BRIGHT_WINDOWS, Myro's
+        if dialect.sets_ir_power:
+            await self.set_ir_power(DONGLE_IR_DEFAULT)
         await self.configure_blob(*BLOB_DEFAULT)
         await self.get_forwardness()
 
@@ -132,12 +162,13 @@ class FlukeMixin:
     async def get_obstacle(self, position: Position) -> int: ...
     async def get_obstacle(self, position: Position | None = None) -> int | tuple[int, int, int]:
         """The Fluke's IR obstacle sensors (pulse counts, larger = nearer): all three, or one of
-        "left", "center", "right"."""
+        "left", "center", "right". A Fluke 2 has only the center one: anything else raises
+        FlukeUnsupportedError there."""
         if position is not None:
             sensor: Command[int] = _pick(position, _OBSTACLE)
             return await self._fluke(sensor)
-        self._require_fluke()
-        left, center, right = [await self._fluke(_OBSTACLE[p]) for p in _POSITIONS]
+        rows = [self._row(_OBSTACLE[p]) for p in _POSITIONS]  # all checked before any is sent
+        left, center, right = [await self._fluke(row) for row in rows]
         return (left, center, right)
 
     @overload
@@ -156,7 +187,7 @@ class FlukeMixin:
 
     async def get_blob(self) -> tuple[int, int, int]:
         """``(count, x, y)``: how many pixels match the blob colour box, and their centre (x 0-255,
-        y 0-191)."""
+        y 0-191; on a Fluke 2 in picture pixels, to the nearest 8 in x and 4 in y, as Myro scales it)."""
         return await self._fluke(cmds.GET_BLOB)
 
     async def get_blob_runs(self) -> tuple[int, ...]:
@@ -185,8 +216,11 @@ class FlukeMixin:
         index = _byte(index, "index", 3)
         if not isinstance(window, Window):
             raise TypeError(f"window must be a Window, got {preview(window)}")
-        values = [_byte(value, name) for value, name in zip(window.args(), WINDOW_FIELDS, strict=True)]
-        await self._fluke(cmds.SET_WINDOW, index, *values)
+        row = self._session().dialect.row(cmds.SET_WINDOW, self.port)  # a Fluke 2 takes 16-bit coordinates
+        values = [
+            _byte(value, p.name, _top(p)) for value, p in zip(window.args(), row.params[1:], strict=True)
+        ]
+        await self._fluke(row, index, *values)
         self._session().windows[index] = window
 
     async def get_window(self, index: int) -> bytes:
@@ -196,7 +230,7 @@ class FlukeMixin:
         window = self._session().windows.get(index)
         if window is None:
             raise ValueError(f"window {index} was not defined on this connection: call set_window() first")
-        return await self._fluke(cmds.GET_WINDOW.sized(window.size), index)
+        return await self._fluke(self._row(cmds.GET_WINDOW).sized(window.size), index)
 
     # -- actuators and settings ---------------------------------------------------------------------
 
@@ -273,15 +307,17 @@ class FlukeMixin:
     # -- camera -------------------------------------------------------------------------------------
 
     async def take_picture(self, mode: PictureMode = "jpeg", *, reliable: bool = True) -> Picture:
-        """A 256x192 picture. "color": the raw frame, decoded in pure Python; "jpeg": a colour JPEG;
-        "gray" and "jpeg-gray": a gray JPEG (as Myro's "gray"). JPEG modes need Pillow to decode.
+        """A picture of :attr:`picture_size` (256x192 on a Fluke 1). "color": the raw frame, decoded in
+        pure Python (Fluke 1 only: a Fluke 2 raises FlukeUnsupportedError); "jpeg": a colour JPEG; "gray"
+        and "jpeg-gray": a gray JPEG (as Myro's "gray"). JPEG modes need Pillow to decode.
         ``reliable=False`` is Myro's "-fast": one frame, without waiting for the colours to settle.
-        A picture holds this robot's wire until it has arrived (tens of KB); other robots are unaffected."""
+        A picture holds this robot's wire until it has arrived (tens of KB, more for a Fluke 2's large
+        size); other robots are unaffected."""
         mode = _pick(mode, _PICTURE_MODES, "mode")
         reliable = flag(reliable, "reliable")
         self._require_fluke()
         if mode == "color":
-            return picture_from_vyuy(await self._fluke(cmds.GET_IMAGE))
+            return picture_from_vyuy(await self._fluke(self._row(cmds.GET_IMAGE)))
         if mode == "jpeg":
             header_cmd, scan_cmd = cmds.GET_JPEG_COLOR_HEADER, cmds.GET_JPEG_COLOR_SCAN
         else:  # "gray" or "jpeg-gray"

@@ -60,8 +60,11 @@ class Link(LinkCore):
         (the first command after connect), so one before the echo is not a reset.
 
         Raises TypeError or ValueError for bad arguments and ConnectionLostError once the link is gone,
-        before anything is queued or written.
+        before anything is queued or written; FlukeUnsupportedError for a command the dongle cannot do
+        (the rows of its dialect replace the table's, protocol/dialect.py).
         """
+        if command in self._state.overrides:
+            command = self._state.resolve(command, self.port)
         packet = command.bare_packet if not args and command.bare_packet else command.encode(*args)
         if self._transport is None:
             lost = self._lost

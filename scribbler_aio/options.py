@@ -58,6 +58,10 @@ class RobotOptions:
     reconnect_max: float = 10.0  # backoff cap
     reconnect_factor: float = 2.0
     reconnect_attempts: int | None = None  # None = keep trying until close()
+    # Scribbler 2 moves, turns and arcs (scribbler_aio.s2): how often GET_MOTOR_STATS is asked whether the
+    # motion is over, and the fixed part of the bound on a motion (slack + the wheels' travel / 12.5 mm/s)
+    motion_poll: float = 0.1
+    motion_slack: float = 5.0
 
     def __post_init__(self) -> None:
         """Check every field (TypeError for a wrong type, ValueError for a value out of range) and store
@@ -97,6 +101,8 @@ _POSITIVE_TIMES = (
     "close_timeout",
     "reconnect_initial",
     "reconnect_max",
+    "motion_poll",
+    "motion_slack",
 )
 _BACKENDS: dict[str, Backend] = {"fast": "fast", "classic": "classic"}
 _set = object.__setattr__  # the dataclass is frozen; __post_init__ normalises its own fields

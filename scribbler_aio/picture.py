@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import io
 import os
+import struct
+import zlib
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -18,6 +20,7 @@ __all__ = [
     "FRAME_HEIGHT",
     "FRAME_WIDTH",
     "Picture",
+    "PictureDecodeError",
     "PictureMode",
     "PillowRequiredError",
     "check_save_path",
@@ -34,6 +37,10 @@ PictureMode = Literal["jpeg", "color", "gray", "jpeg-gray"]
 
 class PillowRequiredError(ScribblerError, ImportError):
     """Decoding a JPEG or saving a picture needs Pillow: ``pip install 'scribbler-aio[picture]'``."""
+
+
+class PictureDecodeError(ScribblerError, ValueError):
+    """The Fluke sent a JPEG that cannot be decoded (a transfer garbled beyond the link's checks)."""
 
 
 def _pillow() -> Any:
@@ -120,12 +127,32 @@ class Picture:
         image = _pillow()
         return image.frombytes("L" if self.channels == 1 else "RGB", (self.width, self.height), self.pixels)
 
+    def to_png(self) -> bytes:
+        """The picture as a PNG file's bytes, encoded in pure Python (no Pillow needed)."""
+        row = self.width * self.channels
+        # filter type 0 (none) before each row (PNG spec §9.2), then one zlib stream
+        raw = b"".join(b"\x00" + self.pixels[y * row : (y + 1) * row] for y in range(self.height))
+        color_type = 0 if self.channels == 1 else 2  # gray or RGB, 8 bits per sample
+        header = struct.pack(">IIBBBBB", self.width, self.height, 8, color_type, 0, 0, 0)
+        return b"\x89PNG\r\n\x1a\n" + b"".join(
+            _png_chunk(kind, data)
+            for kind, data in ((b"IHDR", header), (b"IDAT", zlib.compress(raw, 6)), (b"IEND", b""))
+        )
+
+    def _repr_png_(self) -> bytes:
+        """Jupyter and IPython show a Picture inline through this."""
+        return self.to_png()
+
     def save(self, path: str | os.PathLike[str], format: str | None = None) -> None:
         """Save as PNG, JPEG or anything Pillow knows, chosen by the file name (needs Pillow)."""
         self.to_pillow().save(path, format=format)
 
     def __repr__(self) -> str:
         return f"<Picture {self.width}x{self.height} {self.mode}>"
+
+
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
 
 
 def check_save_path(path: str | os.PathLike[str], *, gray: bool = False) -> str:
@@ -181,5 +208,5 @@ def picture_from_jpeg(jpeg: bytes, mode: PictureMode) -> Picture:
                 width = FRAME_WIDTH
             pixels = decoded.tobytes()
     except (OSError, SyntaxError, ValueError) as exc:
-        raise ScribblerError(f"the Fluke's JPEG could not be decoded: {exc}") from exc
+        raise PictureDecodeError(f"the Fluke's JPEG could not be decoded: {exc}") from exc
     return Picture(width, height, mode, pixels, 1 if gray else 3, jpeg=jpeg)

@@ -36,6 +36,7 @@ from .protocol import commands as cmds
 from .protocol.codecs import ArgValue
 from .protocol.commands import Command
 from .protocol.models import BinarySensors, Model, RobotInfo, SensorReading
+from .s2 import Scribbler2Mixin
 from .session import Session
 
 __all__ = ["Robot", "RobotState", "connect"]
@@ -62,7 +63,7 @@ _IR: dict[str, Command[int]] = {"left": cmds.GET_IR_LEFT, "right": cmds.GET_IR_R
 _LINE: dict[str, Command[int]] = {"left": cmds.GET_LINE_LEFT, "right": cmds.GET_LINE_RIGHT}
 
 
-class Robot(FlukeMixin):
+class Robot(FlukeMixin, Scribbler2Mixin):
     """A connected Scribbler. Get one with :func:`connect`; every method is a coroutine.
 
     Any number of tasks may call methods concurrently: commands are serialised on the wire in order of
@@ -188,7 +189,9 @@ class Robot(FlukeMixin):
 
     async def execute(self, command: Command[T], *args: ArgValue) -> T:
         """Send any command of the table (``scribbler_aio.protocol.commands``) and return its decoded
-        reply, e.g. ``await robot.execute(commands.GET_LIGHT_LEFT)``. Arguments are wire values."""
+        reply, e.g. ``await robot.execute(commands.GET_LIGHT_LEFT)``. Arguments are wire values. Behind a
+        Fluke 2 the link sends that command's Fluke 2 row (``protocol/fluke2.py``) or, for one the dongle
+        cannot do, raises FlukeUnsupportedError before writing."""
         if not isinstance(command, Command):
             raise TypeError(
                 "command must be a Command of scribbler_aio.protocol.commands (e.g. commands.GET_ALL; "
@@ -248,8 +251,9 @@ class Robot(FlukeMixin):
     # -- sound and lights ---------------------------------------------------------------------------
 
     async def beep(self, duration: float, frequency: float, frequency2: float | None = None) -> None:
-        """Play a tone for ``duration`` seconds (0..65.535) at ``frequency`` Hz (optionally two tones).
-        Returns when the tone has ended (the robot replies then)."""
+        """Play a tone for ``duration`` seconds (0..65.535; at most 2.5 behind a Fluke 2, whose relay gives
+        up on later replies: ValueError) at ``frequency`` Hz (optionally two tones). Returns when the tone
+        has ended (the robot replies then)."""
         ms = round(_number(duration, "duration (seconds)", minimum=0.0, maximum=65.535) * 1000)
         hz = [round(_number(frequency, "frequency (Hz)", minimum=0.0, maximum=65535.0))]
         if frequency2 is not None:

@@ -350,9 +350,11 @@ class Session:
     async def _send_when_ready(
         self, command: Command[T], args: tuple[ArgValue, ...], priority: Priority
     ) -> T:
-        command.encode(*args)  # bad arguments fail before any wait
+        link = self._link  # the dialect's row (the last link's, while reconnecting) checks the arguments
+        row = link.state.resolve(command, self.port) if link is not None else command
+        row.encode(*args)  # bad arguments fail before any wait
         if self._state.waits:
-            bound = self.options.reply_timeout + command.device_time(args)  # the command's own bound
+            bound = self.options.reply_timeout + row.device_time(args)  # the command's own bound
             try:
                 async with asyncio.timeout(bound):
                     waiter = asyncio.get_running_loop().create_future()

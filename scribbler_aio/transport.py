@@ -122,6 +122,13 @@ async def open_serial(
     URL runs on asyncio's own socket transport instead, as that backend does.
     """
     chosen = _pick_backend(backend)
+    if port[:10].lower() == "rfc2217://":
+        # pyserial's RFC 2217 client refuses the write timeout both backends set (NotImplementedError
+        # once the server has negotiated) and has no file descriptor to watch: refused before connecting
+        raise PortOpenError(
+            f"{port}: the asyncio serial backends cannot drive rfc2217:// ports; serve the port as raw "
+            "TCP (socat, or ser2net without telnet) and use socket://host:port"
+        )
     loop = asyncio.get_running_loop()
     if chosen == "fast" and port.startswith("socket://"):
         # pyserial-asyncio-fast runs socket:// URLs on asyncio's own socket transport: no polling

@@ -23,7 +23,9 @@ from scribbler_aio.protocol import (
     SensorReading,
     by_opcode,
     codecs,
+    s2_codecs,
 )
+from scribbler_aio.protocol.models import MotorStats
 from scribbler_aio.protocol.wire import BROADCAST_NAME_SIZE, broadcast_frame, fluke_rewrite_motors
 
 __all__ = [
@@ -94,6 +96,15 @@ def reply_value(command: Command[Any], received: bytes) -> Any:
         return INFO_TEXT
     if reply is codecs.NOTHING:
         return None
+    # the Scribbler 2's own replies (the arguments matter: GET_IR_EX's side and threshold, say)
+    if reply is s2_codecs.S32:
+        return -op * 1000 - received[1]
+    if reply is s2_codecs.S32_PAIR:
+        return (op * 70000 + received[1], -op - 2**30)
+    if reply is s2_codecs.MOTOR_STATS:
+        return MotorStats(-op % 128, op % 100 - 50, received[1], op & 0x3F, op & 3, bool(op & 1))
+    if reply is s2_codecs.DISTANCE:
+        return (op + received[1]) % 100
     raise NotImplementedError(f"the fake robot has no value for {command.name}'s reply {reply!r}")
 
 

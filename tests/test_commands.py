@@ -39,8 +39,9 @@ from scribbler_aio.protocol import (
 from scribbler_aio.protocol import commands as C
 from scribbler_aio.protocol.wire import BROADCAST_MAGIC, BROADCAST_SIZE, fluke_rewrite_motors
 
-# the robot's 9-byte packet commands; the Fluke's own commands are tested in test_fluke.py
-COMMANDS = tuple(c for c in TABLE if c.target is Target.ROBOT)
+# the robot's 9-byte packet commands of both models; the Fluke's own commands are tested in test_fluke.py,
+# the Scribbler 2's own (160-175) in test_s2_commands.py
+COMMANDS = tuple(c for c in TABLE if c.target is Target.ROBOT and not c.s2_only)
 
 FAST = settings(deadline=None, max_examples=150)
 

@@ -219,9 +219,10 @@ async def test_every_table_command_parses_with_the_protocol_parser(
     async with robot(robot=model, fluke=fluke, echo_mode=echo) as (emu, client):
         assert isinstance(client, PtyClient)
         parser = ReplyParser()
-        for cmd in C.COMMANDS:
-            if cmd.target is not Target.ROBOT or cmd.resets_robot:
-                continue
+        # a Scribbler 1 answers the Scribbler 2's own commands with the echo alone (test_s2_emulator.py)
+        known = [c for c in C.COMMANDS if model == "scribbler2" or not c.s2_only]
+        sent = [c for c in known if c.target is Target.ROBOT and not c.resets_robot]
+        for cmd in sent:
             # keep the echo mode as it is, so every trailer is known in advance
             packet = cmd.encode(int(echo)) if cmd.sets_echo_mode else cmd.encode(*sample_args(cmd))
             echoes = cmd.echo_candidates(packet, via_fluke=fluke)
@@ -242,7 +243,7 @@ async def test_every_table_command_parses_with_the_protocol_parser(
                 assert info.startswith("fluke:2.9.1,Robot-Version:" if fluke else "Robot-Version:")
         assert parser.buffered == 0
         assert await client.silent_for(0.05)
-        assert len(emu.received) == sum(1 for c in C.COMMANDS if c.target is Target.ROBOT) - 1
+        assert len(emu.received) == len(sent)
 
 
 @pytest.mark.parametrize(

@@ -339,7 +339,7 @@ async def test_every_bad_call_in_a_row_leaves_the_robot_answering() -> None:
 
 POSITIVE_TIMES = [
     "open_timeout", "connect_timeout", "reply_timeout", "quiet_period", "drain_max", "resync_max",
-    "reset_settle", "close_timeout", "reconnect_initial", "reconnect_max",
+    "reset_settle", "close_timeout", "reconnect_initial", "reconnect_max", "motion_poll", "motion_slack",
 ]  # fmt: skip
 TIME_TYPES: Bad = [(T, "1"), (T, True), (T, False), (T, b"1"), (T, [1]), (T, 1j), (T, HUGE_STR)]
 TIME_VALUES: Bad = [(V, NAN), (V, INF), (V, -INF), (V, -1), (V, HUGE), (V, -HUGE)]

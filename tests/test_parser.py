@@ -45,6 +45,7 @@ from scribbler_aio.protocol import (
     Target,
     by_name,
     codecs,
+    s2_codecs,
 )
 from scribbler_aio.protocol import commands as C
 from scribbler_aio.protocol.wire import BROADCAST_MAGIC, BROADCAST_SIZE
@@ -79,6 +80,11 @@ SAMPLE_BODY: dict[int, bytes] = {
     id(codecs.BYTES8): b"Scribby ",
     id(codecs.INFO_LINE): S1_ECHO + S1_LINE,  # Scribbler 1: the echo is inside the line
     id(codecs.NOTHING): b"",
+    # the Scribbler 2's own (protocol.md §3.1 rows 165-175)
+    id(s2_codecs.S32): bytes.fromhex("00 00 00 59"),
+    id(s2_codecs.S32_PAIR): bytes.fromhex("00 00 00 64 ff ff ff 38"),
+    id(s2_codecs.MOTOR_STATS): bytes.fromhex("23 dd 00 8d 00"),
+    id(s2_codecs.DISTANCE): b"\x2a",
 }
 
 
@@ -682,8 +688,7 @@ def _param_values(command: Command[Any]) -> st.SearchStrategy[tuple[Any, ...]]:
         if p.raw:
             parts.append(st.binary(min_size=p.size, max_size=p.size))
         else:
-            top = p.maximum if p.maximum is not None else (1 << 8 * p.size) - 1
-            parts.append(st.integers(0, top))
+            parts.append(st.integers(*p.bounds))  # the Scribbler 2's signed ones included
     return st.tuples(*parts)
 
 

@@ -10,6 +10,7 @@ shapes, echo-mode trailer, broadcasts, tone delays, reboot, Fluke relay gating a
 from __future__ import annotations
 
 from .config import EmulatorConfig, RobotKind
+from .endpoints import pty_available
 from .faults import Fault, FaultKind, FaultPlan
 from .server import Emulator, emulated_port
 from .state import RobotState
@@ -23,4 +24,5 @@ __all__ = [
     "RobotKind",
     "RobotState",
     "emulated_port",
+    "pty_available",
 ]

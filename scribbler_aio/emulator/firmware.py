@@ -212,6 +212,8 @@ class RobotFirmware:
         logger.debug("%s: robot got %s", self.label, Hex(packet))
         found = by_opcode(packet[0])
         cmd = found if found is not None and found.target is Target.ROBOT else None
+        if cmd is not None and cmd.s2_only and not self._s2:
+            cmd = None  # a Scribbler 1 does not know 160-175: the echo only, like any unknown command
         resets = cmd is not None and cmd.resets_robot
         fault = self._fault
         if self._s2:

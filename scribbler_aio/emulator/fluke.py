@@ -173,6 +173,8 @@ def fluke_handlers(config: EmulatorConfig, state: FlukeState | None = None) -> d
 class Fluke:
     """Demultiplexes host bytes; relays robot bytes once the first robot command went through."""
 
+    targets = frozenset({Target.FLUKE})  # the commands it answers itself (a Fluke 2 adds its own)
+
     def __init__(
         self,
         config: EmulatorConfig,
@@ -231,7 +233,7 @@ class Fluke:
             while True:
                 first = (await self._take(1))[0]
                 cmd = self.lookup(first)
-                if cmd is not None and cmd.target is Target.FLUKE:
+                if cmd is not None and cmd.target in self.targets:
                     await self._serve(cmd, first)
                 else:
                     await self._forward_packet(first)
@@ -265,10 +267,14 @@ class Fluke:
             return
         # Not cmd.reply_delay: that is the client's allowance for a slow Bluetooth transfer; here the
         # transfer takes its time on the paced line (EmulatorConfig.fluke_baud).
+        await self._working(cmd)
         value = handler(cmd.decode_request(bytes(request)))
         reply = cmd.reply.encode(value)
         if reply:
             self._to_host(reply, fluke_reply=True)
+
+    async def _working(self, cmd: Command[Any]) -> None:
+        """The time the Fluke itself needs before answering ``cmd`` (none: the Fluke 2's camera has)."""
 
     async def _forward_packet(self, first: int) -> None:
         self.relaying = True  # the first robot command opens the relay (protocol.md §2.3)

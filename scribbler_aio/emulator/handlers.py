@@ -15,6 +15,7 @@ from ..protocol.codecs import ArgValue
 from ..protocol.commands import Opcode
 from ..protocol.models import BinarySensors, SensorReading
 from .config import EmulatorConfig
+from .s2_behaviour import Scribbler2Behaviour
 from .state import MOTORS_STOPPED, RobotState, info_text
 
 __all__ = ["RobotBehaviour", "RobotHandler", "robot_handlers"]
@@ -178,4 +179,11 @@ class RobotBehaviour:
 
 
 def robot_handlers(config: EmulatorConfig, state: RobotState) -> dict[Opcode, RobotHandler]:
-    return RobotBehaviour(config, state).handlers()
+    """Every robot command's handler: the Scribbler 1's set, the Scribbler 2's own (160-175; the firmware
+    model answers them on a Scribbler 1 as unknown commands), and on a Scribbler 2 wheels that move."""
+    handlers = RobotBehaviour(config, state).handlers()
+    s2 = Scribbler2Behaviour(state)
+    handlers |= s2.handlers()
+    if config.is_scribbler2:
+        handlers |= s2.wheel_handlers()
+    return handlers

@@ -106,9 +106,14 @@ class _Component:
         self.dc = _codes(dc)
         self.ac = _codes(ac)
         self.previous_dc = 0
+        # a picture repeats blocks (the scene's bars): each distinct block is transformed once
+        self._transformed: dict[tuple[float, ...], list[int]] = {}
 
     def encode(self, bits: _BitWriter, block: Sequence[float]) -> None:
-        zz = _fdct_quantised(block, self.quant)
+        key = tuple(block)
+        zz = self._transformed.get(key)
+        if zz is None:
+            zz = self._transformed[key] = _fdct_quantised(block, self.quant)
         diff = zz[0] - self.previous_dc
         self.previous_dc = zz[0]
         self._value(bits, self.dc, 0, diff)
@@ -165,10 +170,13 @@ def _block(plane: bytes, width: int, bx: int, by: int) -> list[float]:
     return [plane[(by + r) * width + bx + c] - 128.0 for r in range(8) for c in range(8)]
 
 
-def encode_gray(plane: bytes, width: int, height: int, quality: int = 75) -> tuple[bytes, bytes]:
-    """``(header, scan)`` of a one-component JPEG; width and height multiples of 8."""
+def encode_gray(
+    plane: bytes, width: int, height: int, quality: int = 75, size: tuple[int, int] | None = None
+) -> tuple[bytes, bytes]:
+    """``(header, scan)`` of a one-component JPEG; width and height multiples of 8. ``size``: the
+    picture's own (width, height) when the plane is padded beyond it (decoders crop the padding)."""
     quant = _scaled(_LUMA_Q, quality)
-    header = _header(width, height, [quant], [(1, 0x11, 0, 0)])
+    header = _header(*(size or (width, height)), [quant], [(1, 0x11, 0, 0)])
     bits = _BitWriter()
     luma = _Component(quant, _DC_LUMA, _AC_LUMA)
     for by in range(0, height, 8):
@@ -178,12 +186,19 @@ def encode_gray(plane: bytes, width: int, height: int, quality: int = 75) -> tup
 
 
 def encode_ycbcr422(
-    y: bytes, cb: bytes, cr: bytes, width: int, height: int, quality: int = 75
+    y: bytes,
+    cb: bytes,
+    cr: bytes,
+    width: int,
+    height: int,
+    quality: int = 75,
+    size: tuple[int, int] | None = None,
 ) -> tuple[bytes, bytes]:
     """``(header, scan)`` of a colour JPEG with Y sampled 2x1 (``cb``/``cr`` are ``width // 2`` wide);
-    width a multiple of 16, height of 8."""
+    width a multiple of 16, height of 8. ``size`` as for :func:`encode_gray`."""
     qy, qc = _scaled(_LUMA_Q, quality), _scaled(_CHROMA_Q, quality)
-    header = _header(width, height, [qy, qc], [(1, 0x21, 0, 0), (2, 0x11, 1, 1), (3, 0x11, 1, 1)])
+    components = [(1, 0x21, 0, 0), (2, 0x11, 1, 1), (3, 0x11, 1, 1)]
+    header = _header(*(size or (width, height)), [qy, qc], components)
     bits = _BitWriter()
     luma = _Component(qy, _DC_LUMA, _AC_LUMA)
     blue = _Component(qc, _DC_CHROMA, _AC_CHROMA)

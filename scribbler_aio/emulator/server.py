@@ -11,16 +11,20 @@ import asyncio
 import contextlib
 import logging
 from collections.abc import AsyncIterator, Callable, Coroutine
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .config import EmulatorConfig
-from .endpoints import PtyEndpoint, TcpEndpoint
+from .endpoints import TcpEndpoint, pty_available
 from .faults import FaultPlan
 from .firmware import RobotFirmware
 from .fluke import Fluke
+from .fluke2 import Fluke2
 from .line import SerialLine
 from .state import RobotState
 from .trace import Hex
+
+if TYPE_CHECKING:
+    from .pty_endpoint import PtyEndpoint
 
 __all__ = ["Emulator", "emulated_port"]
 
@@ -56,7 +60,8 @@ class Emulator:
         self._endpoint: PtyEndpoint | TcpEndpoint | None = None
         self.fluke: Fluke | None = None
         if self.config.fluke:
-            self.fluke = Fluke(self.config, self.send_to_host, self.firmware.receive, self.received.append)
+            dongle = Fluke2 if self.config.is_fluke2 else Fluke  # EmulatorConfig(fluke=2): a Fluke 2
+            self.fluke = dongle(self.config, self.send_to_host, self.firmware.receive, self.received.append)
 
     @property
     def state(self) -> RobotState:
@@ -134,8 +139,20 @@ class Emulator:
     # -- serving ---------------------------------------------------------------------------------------
 
     @contextlib.asynccontextmanager
+    async def serve(self) -> AsyncIterator[str]:
+        """Serve on a pty where the system has them (Linux, macOS), else over TCP on 127.0.0.1 (Windows);
+        yields the port to open either way."""
+        serving = self.serve_pty() if pty_available() else self.serve_tcp()
+        async with serving as port:
+            yield port
+
+    @contextlib.asynccontextmanager
     async def serve_pty(self) -> AsyncIterator[str]:
-        """Serve on a new raw pty; yields the follower's path (e.g. ``/dev/pts/7``) for the client."""
+        """Serve on a new raw pty; yields the follower's path (e.g. ``/dev/pts/7``) for the client.
+        POSIX only (:func:`~scribbler_aio.emulator.endpoints.pty_available`); :meth:`serve` picks TCP
+        where there are no ptys."""
+        from .pty_endpoint import PtyEndpoint  # termios: not on Windows
+
         endpoint = PtyEndpoint(self._from_host)
         self._endpoint = endpoint
         try:
@@ -179,7 +196,8 @@ class Emulator:
         tasks = [asyncio.create_task(job, name=f"emulator {port}") for job in jobs]
         for task in tasks:
             task.add_done_callback(_log_crash)
-        logger.info("%s: emulating %s%s", port, self.config.robot, " + fluke" if self.fluke else "")
+        dongle = f" + fluke {self.config.fluke_version}" if self.fluke else ""
+        logger.info("%s: emulating %s%s", port, self.config.robot, dongle)
         try:
             yield
         finally:
@@ -203,6 +221,7 @@ def _log_crash(task: asyncio.Task[None]) -> None:
 
 @contextlib.asynccontextmanager
 async def emulated_port(**options: Any) -> AsyncIterator[str]:
-    """``async with emulated_port(robot="scribbler2", fluke=True) as port``: EmulatorConfig keywords."""
-    async with Emulator(EmulatorConfig(**options)).serve_pty() as port:
+    """``async with emulated_port(robot="scribbler2", fluke=True) as port``: EmulatorConfig keywords. A pty
+    where the system has them, else ``socket://127.0.0.1:PORT`` (Windows): see :meth:`Emulator.serve`."""
+    async with Emulator(EmulatorConfig(**options)).serve() as port:
         yield port

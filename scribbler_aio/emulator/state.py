@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..protocol.models import SensorReading
+from ..protocol.s2_facts import DISTANCE_NONE
 from .config import NAME_SIZE, EmulatorConfig
+from .odometry import Odometry
 
 __all__ = ["DEFAULT_SENSORS", "RobotState", "info_text"]
 
@@ -13,6 +15,7 @@ __all__ = ["DEFAULT_SENSORS", "RobotState", "info_text"]
 DEFAULT_SENSORS = SensorReading(ir=(1, 1), light=(1854, 4754, 15273), line=(0, 0), stall=0)
 DEFAULT_DATA = bytes([127, 127, 127, 127, 0, 0, 0, 0])  # bytes 0-3: S1 motor fudge factors
 MOTORS_STOPPED = (100, 100)
+S2_BOOT_VOLUME = 25  # the S2's intro chirp sets 25 % and nothing resets it (ipre_s2_port.spin Play_Intro)
 
 # Factory passwords (protocol.md §3.1 GET_PASS1): the S2 firmware ships with "YBBIRCs".
 _DEFAULT_PASSWORD = {"scribbler": b"Scribby", "scribbler2": b"YBBIRCs"}
@@ -39,6 +42,12 @@ class RobotState:
     ``send_data`` is the EEPROM broadcast flag, read at every boot. ``motors`` = (left, right) wire bytes,
     0 = full back, 100 = stop, 200 = full forward. ``leds`` = (left, center, right), 0 or 1.
     ``last_tone`` = (duration_ms, frequency, frequency2) of the latest SET_SPEAKER(_2).
+
+    Scribbler 2 only: ``drive`` is its wheels, encoders and pose (emulator/odometry.py). ``mic_envelope``
+    answers GET_MIC_ENV; ``distance`` = (left, right) answers GET_DISTANCE, 0 (touching) .. 99 (nothing),
+    and GET_IR_EX sees an obstacle at every threshold up to ``99 - distance``; ``line_levels`` = (left,
+    right) are the line sensors' analog levels 0-255 (light at or above GET_LINE_EX's threshold);
+    ``volume`` is SET_VOLUME's 0-100.
     """
 
     name: bytes
@@ -51,6 +60,11 @@ class RobotState:
     leds: tuple[int, int, int] = (0, 0, 0)
     motors: tuple[int, int] = MOTORS_STOPPED
     last_tone: tuple[int, int, int] | None = None
+    drive: Odometry = field(default_factory=Odometry)
+    mic_envelope: int = 0
+    distance: tuple[int, int] = (DISTANCE_NONE, DISTANCE_NONE)
+    line_levels: tuple[int, int] = (200, 200)
+    volume: int = S2_BOOT_VOLUME
 
     @classmethod
     def factory(cls, config: EmulatorConfig) -> RobotState:
@@ -59,9 +73,12 @@ class RobotState:
             password=_padded(_DEFAULT_PASSWORD[config.robot]),
             echo_mode=config.echo_mode,
             send_data=config.broadcast,
+            drive=Odometry(time_scale=config.motion_time_scale),
         )
 
     def power_on(self) -> None:
         """What a (re)boot does to the live state; EEPROM fields survive."""
         self.motors = MOTORS_STOPPED
         self.leds = (0, 0, 0)
+        self.drive.reset()
+        self.volume = S2_BOOT_VOLUME

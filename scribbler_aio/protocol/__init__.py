@@ -9,6 +9,8 @@ from __future__ import annotations
 from . import commands
 from .codecs import Param, ReplyCodec
 from .commands import COMMANDS, PACKET_SIZE, Command, Opcode, Target, by_name, by_opcode
+from .dialect import Dialect, dialect_for
+from .fluke_versions import FlukeDialect, FlukeVersion, classify_fluke
 from .link_state import Begun, Completed, Failed, Held, LinkEvent, LinkState, ResetHeard, StrayBytes
 from .models import Announcement, BinarySensors, Model, RobotInfo, SensorReading
 from .parser import (
@@ -34,9 +36,12 @@ __all__ = [
     "BinarySensors",
     "Broadcast",
     "Command",
+    "Dialect",
     "Event",
     "Expectation",
     "Fixed",
+    "FlukeDialect",
+    "FlukeVersion",
     "Garbage",
     "Line",
     "Model",
@@ -64,6 +69,8 @@ __all__ = [
     "broadcast_name",
     "by_name",
     "by_opcode",
+    "classify_fluke",
     "commands",
+    "dialect_for",
     "fluke_rewrite_motors",
 ]

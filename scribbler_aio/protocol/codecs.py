@@ -38,6 +38,7 @@ __all__ = [
     "Param",
     "RawBytes",
     "ReplyCodec",
+    "jpeg_scan_codec",
 ]
 
 T = TypeVar("T")
@@ -317,9 +318,11 @@ class _RunLengths(ReplyCodec[tuple[int, ...]]):
 
 
 class _JpegScan(ReplyCodec[JpegScan]):
-    """A JPEG scan: entropy-coded data ending with EOI ``FF D9``, then 3 x uint32 LE timer stamps."""
+    """A JPEG scan: entropy-coded data ending with EOI ``FF D9``, then 3 x uint32 LE timer stamps; at most
+    ``limit`` bytes before the marker (a Fluke 1 scan fits 64 KB; a Fluke 2's can be larger)."""
 
-    shape = UntilMarker(b"\xff\xd9", trailer=12, limit=65536)
+    def __init__(self, limit: int = 65536) -> None:
+        self.shape = UntilMarker(b"\xff\xd9", trailer=12, limit=limit)
 
     def decode(self, data: bytes) -> JpegScan:
         body, stamps = bytes(data[:-12]), data[-12:]
@@ -370,3 +373,8 @@ JPEG_HEADER: ReplyCodec[bytes] = _Counted(LengthPrefixed(2, "little", limit=4096
 JPEG_SCAN: ReplyCodec[JpegScan] = _JpegScan()
 IR_MESSAGE: ReplyCodec[bytes] = _Counted(LengthPrefixed(2, "big", limit=1024))
 FLUKE_VERSION_LINE: ReplyCodec[str] = _TextLine()
+
+
+def jpeg_scan_codec(limit: int) -> ReplyCodec[JpegScan]:
+    """JPEG_SCAN's framing with another bound on the scan's length (the Fluke 2's, protocol/fluke2.py)."""
+    return _JpegScan(limit)

@@ -39,8 +39,11 @@ from .codecs import (
     RawBytes,
     ReplyCodec,
 )
+from .fluke2_codecs import FLUKE2_LOG
+from .fluke2_facts import PAN_KEY, SERVO_IDS
 from .fluke_facts import BATTERY_DIVISOR
-from .models import Window
+from .models import MotorStats, Window
+from .s2_codecs import DISTANCE, MOTOR_STATS, S32, S32_PAIR
 from .shapes import Fixed
 from .wire import fluke_rewrite_motors
 
@@ -105,6 +108,22 @@ class Opcode(enum.IntEnum):
     SET_SPEAKER = 113
     SET_SPEAKER_2 = 114
     SET_NAME2 = 119
+    # -- Scribbler 2 only (IPRE firmware 1.1.5, protocol.md §3.1 rows 160-175; 174 is not defined)
+    SET_VOLUME = 160
+    SET_PATH = 161
+    SET_MOVE = 162
+    SET_ARC = 163
+    SET_TURN = 164
+    GET_POSN = 165
+    SET_POSN = 166
+    GET_ANGLE = 167
+    SET_ANGLE = 168
+    GET_MIC_ENV = 169
+    GET_MOTOR_STATS = 170
+    GET_ENCODERS = 171
+    GET_IR_EX = 172
+    GET_LINE_EX = 173
+    GET_DISTANCE = 175
     # -- the Fluke's own commands (Target.FLUKE, protocol.md §3.2). Left out on purpose: 93
     # GET_IMAGE_COMPRESSED (defined but not dispatched: the Fluke forwards it to the robot as a packet)
     # and 140 GET_PASS_N_BYTES (a firmware bug makes it never return: it would hang the Fluke).
@@ -142,11 +161,19 @@ class Opcode(enum.IntEnum):
     SEND_IR_MESSAGE = 151
     SET_IR_EMITTERS = 152
     GET_ROBOT_ID = 156
+    # -- the Fluke 2's own commands (Target.FLUKE2; docs/fluke2.md, protocol.md §3.2 "Fluke2-only")
+    GET_ERRORS = 10
+    SET_PIC_SIZE = 11
+    SET_SERVO = 12
+    ENABLE_PAN = 13
 
 
 class Target(enum.Enum):
     ROBOT = "robot"  # 9-byte packet, echoed by the robot
     FLUKE = "fluke"  # unpadded, not echoed, answered by the Fluke itself
+    # unpadded, not echoed, answered by a Fluke 2 only (a Fluke 1 would forward the byte to the robot);
+    # the Fluke 2's other differences are a table of overrides, protocol/fluke2.py
+    FLUKE2 = "fluke2"
 
 
 def _no_delay(args: Mapping[str, ArgValue]) -> float:
@@ -219,6 +246,8 @@ class Command(Generic[T]):
     sets_forwardness: bool = False
     # a side effect a caller must know about before sending it (GET_ROBOT_ID resets the robot)
     hazard: str = ""
+    # a Scribbler 2 command (160-175): a Scribbler 1 does not know it and answers the echo only
+    s2_only: bool = False
     summary: str = ""
     # derived in __post_init__: the packet of a command without arguments (b"" for one with), and
     # whether its reply can change how later replies are read (the link state learns modes from it)
@@ -430,6 +459,80 @@ SET_PASS1: Command[Any] = _robot_set("SET_PASS1", "password bytes 0..7 (persiste
 SET_PASS2: Command[Any] = _robot_set("SET_PASS2", "password bytes 8..15 (persisted)", _CHARS8)
 
 
+# -- Scribbler 2 only (protocol.md §3.1 rows 160-175, §5, §6): 9-byte packets like the rest, marked
+# ``s2_only``: a Scribbler 1 answers them with the echo alone, so the Robot refuses them there before
+# writing anything. Integers are big-endian, two's complement. GET_POSN/SET_POSN are mm, GET_ANGLE/
+# SET_ANGLE degrees; SET_MOVE/SET_ARC distances are S2 units (about 0.5 mm) unless the type has MM, and
+# SET_TURN angles S2 angle units (955 per turn) unless it has DEG (type bits in protocol/s2_facts.py).
+# SET_MOVE, SET_ARC and SET_TURN answer at once while the robot moves on: GET_MOTOR_STATS tells when it
+# is done (§9 quirk 20). The firmware holds one motion behind the running one; a move sent while that
+# slot is taken (inside a path, say) is answered only once the robot takes the held one (s2.spin
+# ``run_motors`` waits for its slot). SET_PATH follows the firmware, begin = 1 and end = 0: Myro and
+# Calico send them inverted (BEGIN_PATH = 0, END_PATH = 1), so their beginPath() really ends a path
+# (§9 quirk 19).
+
+
+def _s2_get(name: str, reply: ReplyCodec[T], summary: str, *params: Param, pure: bool = True) -> Command[T]:
+    return Command(name, Opcode[name], reply, params, idempotent=pure, s2_only=True, summary=summary)
+
+
+def _s2_set(name: str, summary: str, *params: Param) -> Command[Any]:
+    return Command(name, Opcode[name], SENSOR_BLOCK, params, s2_only=True, summary=summary)
+
+
+def _int16(name: str) -> Param:
+    return Param(name, 2, signed=True)
+
+
+def _int32(name: str) -> Param:
+    return Param(name, 4, signed=True)
+
+
+_MOTION_TYPE = Param("type", maximum=15)  # BY=4 / TO=2, +MM or +DEG = 1, +REL or +NOW = 8
+_SIDE = Param("side", maximum=1)  # 0 = left, 1 = right
+
+SET_VOLUME: Command[Any] = _s2_set("SET_VOLUME", "speaker volume 0-100 %", Param("volume", maximum=100))
+SET_PATH: Command[Any] = _s2_set(
+    "SET_PATH", "begin = 1 (with a speed 0-15) or end = 0 a path of blended moves (Myro sends 0/1 inverted)",
+    Param("begin", maximum=1), Param("speed", 2, maximum=15),
+)  # fmt: skip
+SET_MOVE: Command[Any] = _s2_set(
+    "SET_MOVE", "drive TO=2 / BY=4 (x, y), +MM=1 in mm (else S2 units); answers at once, the robot moves on",
+    _MOTION_TYPE, _int16("x"), _int16("y"),
+)  # fmt: skip
+SET_ARC: Command[Any] = _s2_set(
+    "SET_ARC", "arc TO / BY (x, y) on a radius (> 0 counterclockwise), +MM in mm; answers at once",
+    _MOTION_TYPE, _int16("x"), _int16("y"), _int16("radius"),
+)  # fmt: skip
+SET_TURN: Command[Any] = _s2_set(
+    "SET_TURN", "turn TO / BY an angle (> 0 counterclockwise), +DEG=1 in degrees (else 955 per turn), "
+    "+NOW=8 at once; answers at once", _MOTION_TYPE, _int16("angle"),
+)  # fmt: skip
+GET_POSN: Command[tuple[int, int]] = _s2_get("GET_POSN", S32_PAIR, "position (x, y) in mm (S2 units / 2)")
+SET_POSN: Command[Any] = _s2_set("SET_POSN", "set the position (x, y) in mm", _int32("x"), _int32("y"))
+GET_ANGLE: Command[int] = _s2_get("GET_ANGLE", S32, "heading in degrees 0-359, counterclockwise from x")
+SET_ANGLE: Command[Any] = _s2_set("SET_ANGLE", "set the heading in degrees", _int32("angle"))
+GET_MIC_ENV: Command[int] = _s2_get("GET_MIC_ENV", S32, "microphone envelope (loudness)")
+GET_MOTOR_STATS: Command[MotorStats] = _s2_get(
+    "GET_MOTOR_STATS", MOTOR_STATS, "wheel velocities, idler timer and speed, moving bits; ready byte"
+)
+GET_ENCODERS: Command[tuple[int, int]] = _s2_get(
+    "GET_ENCODERS", S32_PAIR, "wheel encoder counts (left, right), 2 per S2 unit; keep = 0 clears them",
+    Param("keep", maximum=1), pure=False,
+)  # fmt: skip
+GET_IR_EX: Command[int] = _s2_get(
+    "GET_IR_EX", FLAG, "IR at a threshold 1-100 (0: the robot's own); 1 = no obstacle",
+    _SIDE, Param("type"), Param("threshold", maximum=100),
+)  # fmt: skip
+GET_LINE_EX: Command[int] = _s2_get(
+    "GET_LINE_EX", FLAG, "line sensor against a threshold 1-255 (0: the robot's own); 1 = dark",
+    _SIDE, Param("type"), Param("threshold"),
+)  # fmt: skip
+GET_DISTANCE: Command[int] = _s2_get(
+    "GET_DISTANCE", DISTANCE, "IR obstacle distance: 0 (touching) .. 99 (nothing seen)", _SIDE
+)
+
+
 # -- the Fluke's own commands (protocol.md §3.2): unpadded, not echoed, no trailer, no GET_ALL --------
 
 
@@ -544,6 +647,29 @@ GET_ROBOT_ID: Command[str] = _fluke(
     "GET_ROBOT_ID", FLUKE_VERSION_LINE, "robot model line, e.g. SCRIBBLER-1",
     idempotent=False, reply_delay=_robot_id_delay, hazard="resets the robot",
 )  # fmt: skip
+
+
+# -- the Fluke 2's own commands (docs/fluke2.md): sent only through a Fluke 2 (firmware 3.0.9 or later) --
+
+
+def _fluke2(name: str, reply: ReplyCodec[T], summary: str, *params: Param) -> Command[T]:
+    return Command(
+        name, Opcode[name], reply, params, target=Target.FLUKE2, idempotent=name.startswith("GET_"),
+        summary=summary,
+    )  # fmt: skip
+
+
+GET_ERRORS: Command[str] = _fluke2("GET_ERRORS", FLUKE2_LOG, "the Fluke 2's log (text)")
+SET_PIC_SIZE: Command[None] = _fluke2(
+    "SET_PIC_SIZE", NOTHING, "picture size: 71 = small 427x266, 213 = large 1280x800", Param("size_code")
+)
+SET_SERVO: Command[None] = _fluke2(
+    "SET_SERVO", NOTHING, "move servo 0-3 to a position (0-255)", Param("servo", maximum=SERVO_IDS - 1),
+    Param("position"),
+)  # fmt: skip
+ENABLE_PAN: Command[None] = _fluke2(
+    "ENABLE_PAN", NOTHING, f"Bluetooth PAN networking on (key {PAN_KEY:#06x})", Param("key", 2)
+)
 
 COMMANDS: tuple[Command[Any], ...] = tuple(
     value for value in list(globals().values()) if isinstance(value, Command)

@@ -18,6 +18,7 @@ from typing import Any
 
 from ..errors import ProtocolError
 from .commands import GET_INFO, GET_SERIAL_MEM, Command, Target
+from .dialect import DIRECT, Dialect, dialect_for
 from .fluke_facts import ORIENTATION_ADDRESS, fluke_forward_from_mark
 from .link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes, completed
 from .link_events import fast_setters as _fast_setters
@@ -68,8 +69,8 @@ class LinkState:
     """One robot link's protocol state. Not thread-safe; one exchange at a time."""
 
     __slots__ = (
-        "_broadcasts_expected", "_current", "_discarded", "_discarding", "_echo_mode", "_expectations",
-        "_fluke_forward", "_held", "_parser", "_tag", "_via_fluke",
+        "_broadcasts_expected", "_current", "_dialect", "_discarded", "_discarding", "_echo_mode",
+        "_expectations", "_fluke_forward", "_held", "_parser", "_tag", "_via_fluke",
     )  # fmt: skip
 
     def __init__(self) -> None:
@@ -77,6 +78,7 @@ class LinkState:
         self._echo_mode = False  # the robot appends a trailer byte to every reply (protocol.md §2.1)
         self._via_fluke = False  # a Fluke relays the robot: SET_MOTORS echoes may be rewritten (§2.3)
         self._fluke_forward: bool | None = None  # the Fluke's orientation, once known
+        self._dialect = DIRECT  # which rows go on the wire: the Fluke's version says (protocol/dialect.py)
         # the exchange under way: its plan, the shell's tag, whether a broadcast may precede its echo
         self._current: _Plan | None = None
         self._tag: Any = None
@@ -98,6 +100,20 @@ class LinkState:
         return self._via_fluke
 
     @property
+    def dialect(self) -> Dialect:
+        """The dongle's dialect, from GET_INFO's Fluke version (direct until then)."""
+        return self._dialect
+
+    @property
+    def overrides(self) -> Any:
+        """The dialect's overrides: a command found here goes through :meth:`resolve` first."""
+        return self._dialect.overrides
+
+    def resolve(self, command: Command[Any], port: str = "") -> Command[Any]:
+        """``command``'s row in this dialect; FlukeUnsupportedError for one the dongle cannot do."""
+        return self._dialect.row(command, port)
+
+    @property
     def fluke_forward(self) -> bool | None:
         """True: the Fluke rewrites SET_MOTORS; False: it does not; None: not known (either is accepted)."""
         return self._fluke_forward
@@ -108,8 +124,11 @@ class LinkState:
         echo_mode: bool | None = None,
         via_fluke: bool | None = None,
         fluke_forward: bool | None = None,
+        dialect: Dialect | None = None,
     ) -> None:
         """State modes known from elsewhere (a robot known to be in echo mode, say). None: unchanged."""
+        if dialect is not None:
+            self._dialect = dialect
         if echo_mode is not None:
             self._echo_mode = bool(echo_mode)
         if via_fluke is not None:
@@ -159,7 +178,8 @@ class LinkState:
         if len(self._expectations) >= 64:  # GET_WINDOW.sized() makes new commands: stay bounded
             self._expectations.clear()
         no_reply = type(made.shape) is NoReply and not echoes
-        busy = command.device_time(args)
+        relayed = self._dialect.relay_allowance if command.target is Target.ROBOT else 0.0  # a Fluke 2's
+        busy = command.device_time(args) + relayed
         wire_bytes = len(packet) + made.max_size
         begun = Begun(packet, made, busy, _NO_EVENTS, wire_bytes)
         entry = self._expectations[key] = _Plan(command, tuple(args), made, wire_bytes, busy, no_reply, begun)
@@ -371,6 +391,9 @@ class LinkState:
             self._fluke_forward = fluke_forward_from_mark(value)
             self._expectations.clear()
         elif command is GET_INFO:
-            # GET_INFO: a Fluke in front adds its own "fluke:x.y.z" key to the line (protocol.md §2.3)
-            self._via_fluke = RobotInfo.parse(str(value)).fluke_version is not None
+            # GET_INFO: a Fluke in front adds its own "fluke:x.y.z" key to the line (protocol.md §2.3),
+            # and its version says which dialect it speaks (docs/fluke2.md)
+            version = RobotInfo.parse(str(value)).fluke_version
+            self._via_fluke = version is not None
+            self._dialect = dialect_for(version)[0]
             self._expectations.clear()

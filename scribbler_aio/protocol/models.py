@@ -5,7 +5,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-__all__ = ["Announcement", "BinarySensors", "JpegScan", "Model", "RobotInfo", "SensorReading", "Window"]
+from .fluke_versions import FlukeDialect, classify_fluke
+
+__all__ = [
+    "Announcement",
+    "BinarySensors",
+    "JpegScan",
+    "Model",
+    "MotorStats",
+    "RobotInfo",
+    "SensorReading",
+    "Window",
+]
 
 Model = Literal["Scribbler", "Scribbler2"]
 
@@ -34,6 +45,34 @@ class BinarySensors:
 
 
 @dataclass(frozen=True, slots=True)
+class MotorStats:
+    """GET_MOTOR_STATS of a Scribbler 2: s2.spin's packed motion long, then its ``move_ready`` byte.
+
+    ``left_velocity`` / ``right_velocity``: signed encoder counts over the last 0.1 s (2 counts per S2
+    unit of about 0.5 mm; negative = backwards). ``idler_timer``: tenths of a second since the idler
+    wheel's last edge (0-255). ``idler_speed``: the idler wheel's count over the last 1.6 s (0-63).
+    ``moving_bits``: the long's two low bits, non-zero while a motor turns. ``ready``: a new motion
+    would be accepted without waiting (no command is pending behind the one running).
+    """
+
+    left_velocity: int
+    right_velocity: int
+    idler_timer: int
+    idler_speed: int
+    moving_bits: int
+    ready: bool
+
+    @property
+    def moving(self) -> bool:
+        return self.moving_bits != 0
+
+    @property
+    def finished(self) -> bool:
+        """Nothing is running and nothing is pending: the requested motion is over."""
+        return not self.moving_bits and self.ready
+
+
+@dataclass(frozen=True, slots=True)
 class RobotInfo:
     """The GET_INFO line, parsed the way Myro does (split on ``,`` then ``:``, keys lower-cased)."""
 
@@ -47,6 +86,14 @@ class RobotInfo:
     @property
     def model(self) -> Model:
         return "Scribbler2" if self.robot == "Scribbler2" else "Scribbler"
+
+    @property
+    def fluke_dialect(self) -> FlukeDialect | None:
+        """Which Fluke the version in the line means: ``"fluke1"``, ``"fluke2"``, or None without a
+        Fluke (``protocol/fluke_versions.py`` has the rules; docs/fluke2.md)."""
+        if self.fluke_version is None:
+            return None
+        return classify_fluke(self.fluke_version).dialect
 
     @classmethod
     def parse(cls, text: str) -> RobotInfo:

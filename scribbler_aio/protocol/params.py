@@ -22,6 +22,10 @@ class Param:
     # a byte string preceded by its length in ``size`` bytes (SEND_IR_MESSAGE: n, then n bytes);
     # ``maximum`` bounds the length. The only variable-length request argument (protocol.md §3.2).
     counted: bool = False
+    # two's complement (the Scribbler 2's int16 distances and int32 positions, protocol.md §3.1);
+    # ``minimum`` and ``maximum`` then default to the size's signed range
+    signed: bool = False
+    minimum: int | None = None
 
     def encode(self, value: ArgValue) -> bytes:
         """The argument's bytes. An int argument also takes a bool, as 0 or 1 (``SET_ECHO_MODE, True``);
@@ -43,10 +47,27 @@ class Param:
             if not isinstance(value, int):  # bool and IntEnum are ints
                 raise TypeError(f"{self.name} must be an int, got {preview(value)}")
             value = int(value)
+        if self.signed:
+            return self._encode_signed(value)
         top = self.maximum if self.maximum is not None else (1 << (8 * self.size)) - 1
         if not 0 <= value <= top:
             raise ValueError(f"{self.name} must be in 0..{top}, got {preview(value)}")
         return value.to_bytes(self.size, "big")
+
+    def _encode_signed(self, value: int) -> bytes:
+        low, top = self.bounds
+        if not low <= value <= top:
+            raise ValueError(f"{self.name} must be in {low}..{top}, got {preview(value)}")
+        return value.to_bytes(self.size, "big", signed=True)
+
+    @property
+    def bounds(self) -> tuple[int, int]:
+        """The smallest and largest integer this argument takes."""
+        if self.signed:
+            half = 1 << (8 * self.size - 1)
+            low = self.minimum if self.minimum is not None else -half
+            return low, self.maximum if self.maximum is not None else half - 1
+        return 0, self.maximum if self.maximum is not None else (1 << (8 * self.size)) - 1
 
     def wire_size(self, data: bytes) -> int | None:
         """How many bytes this argument takes, given the bytes from its start (None: not known yet)."""
@@ -61,4 +82,4 @@ class Param:
             return bytes(data[self.size :])
         if self.raw:
             return bytes(data)
-        return int.from_bytes(data, "big")
+        return int.from_bytes(data, "big", signed=self.signed)
