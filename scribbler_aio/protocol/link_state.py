@@ -70,7 +70,7 @@ class LinkState:
 
     __slots__ = (
         "_broadcasts_expected", "_current", "_dialect", "_discarded", "_discarding", "_echo_mode",
-        "_expectations", "_fluke_forward", "_held", "_parser", "_tag", "_via_fluke",
+        "_expectations", "_fluke_forward", "_held", "_parser", "_tag", "_via_fluke", "overrides",
     )  # fmt: skip
 
     def __init__(self) -> None:
@@ -79,6 +79,9 @@ class LinkState:
         self._via_fluke = False  # a Fluke relays the robot: SET_MOTORS echoes may be rewritten (§2.3)
         self._fluke_forward: bool | None = None  # the Fluke's orientation, once known
         self._dialect = DIRECT  # which rows go on the wire: the Fluke's version says (protocol/dialect.py)
+        # read-only for the shell: a command found here goes through resolve() first (an attribute, not
+        # a property: the shell reads it once per command)
+        self.overrides = DIRECT.overrides
         # the exchange under way: its plan, the shell's tag, whether a broadcast may precede its echo
         self._current: _Plan | None = None
         self._tag: Any = None
@@ -104,11 +107,6 @@ class LinkState:
         """The dongle's dialect, from GET_INFO's Fluke version (direct until then)."""
         return self._dialect
 
-    @property
-    def overrides(self) -> Any:
-        """The dialect's overrides: a command found here goes through :meth:`resolve` first."""
-        return self._dialect.overrides
-
     def resolve(self, command: Command[Any], port: str = "") -> Command[Any]:
         """``command``'s row in this dialect; FlukeUnsupportedError for one the dongle cannot do."""
         return self._dialect.row(command, port)
@@ -129,6 +127,7 @@ class LinkState:
         """State modes known from elsewhere (a robot known to be in echo mode, say). None: unchanged."""
         if dialect is not None:
             self._dialect = dialect
+            self.overrides = dialect.overrides
         if echo_mode is not None:
             self._echo_mode = bool(echo_mode)
         if via_fluke is not None:
@@ -395,5 +394,6 @@ class LinkState:
             # and its version says which dialect it speaks (docs/fluke2.md)
             version = RobotInfo.parse(str(value)).fluke_version
             self._via_fluke = version is not None
-            self._dialect = dialect_for(version)[0]
+            self._dialect = dialect = dialect_for(version)[0]
+            self.overrides = dialect.overrides
             self._expectations.clear()
