@@ -1,0 +1,142 @@
+"""What ``init(x)`` connects to: Myro's ways of naming a robot, and a few better ones.
+
+``x`` may be a port (``"COM14"``, ``"com4"``, ``"/dev/rfcomm0"``, ``"/dev/tty.Fluke2-0AC8-Fluke2"``,
+``"socket://host:port"``), a COM number (``5`` is ``"COM5"``), ``"sim"`` (the built-in emulator), a robot's
+name (found by its broadcast, or by asking each silent port), or ``None``: the ``MYROROBOT`` environment
+variable, else the one robot discovery finds, else an error that lists the candidate ports
+(reference/ecosystem.md §2.2: Myro asked with a dialog and scanned COM1-20 for a banner).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+from dataclasses import dataclass
+from typing import Final
+
+from ..discovery import RobotNotFoundError, discover, list_ports
+from ..emulated_robot import emulated
+from ..errors import PortOpenError
+from ..protocol.preview import preview
+from ..robot import Robot, connect
+
+__all__ = ["SIM_NAMES", "Target", "is_port", "open_robot", "resolve"]
+
+SIM_NAMES = ("sim", "simulator")
+SIM_ROBOT: Final = "scribbler2"  # what most classrooms own; with a Fluke, so the camera calls work too
+ENV = "MYROROBOT"
+LISTEN = 2.0  # discovery's listening window: robots broadcast about once a second
+_COM = re.compile(r"(?i)^com(\d+)$")
+_HINT = "init('PORT') names the port (or set MYROROBOT); init('sim') uses the built-in emulator"
+
+
+@dataclass(frozen=True, slots=True)
+class Target:
+    """How to reach the robot: ``kind`` is "port", "name", "sim" or "discover"; ``how`` says where it
+    came from (printed before Myro's greeting, as Myro printed "Connecting to PORT")."""
+
+    kind: str
+    value: str = ""
+    how: str = ""
+
+
+def is_port(text: str) -> bool:
+    """A device path, a COM name, a pyserial URL, or an existing file: anything else is a robot's name."""
+    return (
+        text.startswith(("/dev/", "\\\\.\\"))
+        or "://" in text
+        or _COM.match(text) is not None
+        or os.path.exists(text)
+    )
+
+
+def resolve(where: object) -> Target:
+    """Read ``init``'s argument (nothing is opened): a TypeError for a type Myro never took."""
+    if where is None:
+        env = os.environ.get(ENV, "").strip()
+        if env:
+            named = resolve(env)
+            return Target(named.kind, named.value, f"Connecting to {env}")
+        return Target("discover")
+    if isinstance(where, bool) or not isinstance(where, int | str):
+        raise TypeError(
+            f"init() takes a port name, a COM number, a robot name or 'sim', got {preview(where)}"
+        )
+    if isinstance(where, int):
+        if where < 1:
+            raise ValueError(f"a COM port number is 1 or more, got {where}")
+        return Target("port", f"COM{where}")
+    text = where.strip()
+    if not text:
+        raise ValueError(f"init() needs a port, a robot name or 'sim'; got {preview(where)}")
+    if text.lower() in SIM_NAMES:
+        return Target("sim")
+    if is_port(text):
+        return Target("port", _com_name(text))
+    return Target("name", text)
+
+
+def _com_name(text: str) -> str:
+    # "com4" is how handouts spell it; pyserial wants COM4 (and adds \\.\ for COM10 and up itself)
+    match = _COM.match(text)
+    return f"COM{int(match.group(1))}" if match else text
+
+
+async def _candidates() -> str:
+    ports = await list_ports()
+    return ", ".join(ports) if ports else "none (pair the robot over Bluetooth first)"
+
+
+async def open_robot(target: Target) -> tuple[Robot, str]:
+    """Connect as ``target`` says; returns the robot and the line to print before the greeting."""
+    if target.kind == "sim":
+        robot: Robot = await emulated(SIM_ROBOT, fluke=True)
+        return robot, target.how
+    if target.kind == "port":
+        return await _open_port(target.value), target.how
+    if target.kind == "name":
+        port = await _find_named(target.value)
+        return await _open_port(port), f"Found {target.value} on {port}"
+    port, name = await _find_any()
+    return await _open_port(port), f"Found {name} on {port}"
+
+
+async def _open_port(port: str) -> Robot:
+    if _COM.match(port) and sys.platform != "win32":
+        raise PortOpenError(
+            f"{port} is a Windows port name; on this computer the candidate ports are: "
+            f"{await _candidates()}. {_HINT}"
+        )
+    try:
+        return await connect(port)
+    except PortOpenError as exc:
+        raise PortOpenError(f"{exc}. Candidate ports: {await _candidates()}. {_HINT}") from exc
+
+
+def _same_name(heard: str, wanted: str) -> bool:
+    # a broadcast carries only the first 9 characters of a name (protocol.md §4.3); a probe, all 16
+    a, b = heard.strip().casefold(), wanted.strip().casefold()
+    return a == b or (len(a) == 9 and b.startswith(a))
+
+
+async def _find_named(name: str) -> str:
+    found = await discover(timeout=LISTEN, probe=True)
+    for announcement in found:
+        if _same_name(announcement.name, name):
+            return announcement.port
+    heard = ", ".join(f"{a.name} on {a.port}" for a in found) or "no robot"
+    raise RobotNotFoundError(
+        f"init({name!r}): no robot of that name answered (found: {heard}; ports tried: "
+        f"{', '.join(found.ports + list(found.silent) + list(found.failures)) or 'none'}). {_HINT}"
+    )
+
+
+async def _find_any() -> tuple[str, str]:
+    found = await discover(timeout=LISTEN, probe=True)
+    if len(found) == 1:
+        return found[0].port, found[0].name
+    if found:
+        listed = ", ".join(f"{a.name} on {a.port}" for a in found)
+        raise RobotNotFoundError(f"init(): several robots answered ({listed}): choose one. {_HINT}")
+    raise RobotNotFoundError(f"init(): no robot found. Candidate ports: {await _candidates()}. {_HINT}")

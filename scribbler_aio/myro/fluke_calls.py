@@ -1,0 +1,193 @@
+"""Myro's Fluke calls (camera, obstacle and brightness sensors, battery, LEDs, IR, orientation) on the
+async robot's Fluke methods (:mod:`scribbler_aio.fluke`), and the Fluke 2's where the robot has them.
+
+The camera presets (``darkenCamera``, ``manualCamera``, ``autoCamera``) are the core's, which writes
+Myro's registers on a Fluke 1 and Calico's on a Fluke 2; Myro's own 0.15 s sleep after each register write
+is not needed: the Fluke reads the next command when it is done.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..fluke import Forwardness, Position
+from ..picture import FRAME_HEIGHT, FRAME_WIDTH
+from ..picture import Picture as CorePicture
+from ..protocol.preview import preview
+from .calls import RobotCalls
+from .pictures import Picture
+from .words import TRIPLE, is_true, position
+
+__all__ = ["FlukeCalls"]
+
+_NAMES: tuple[Position, Position, Position] = ("left", "center", "right")
+# takePicture's modes: the core's mode and whether to wait for the colours to settle ("-fast": not)
+_MODES: dict[str, tuple[str, bool]] = {
+    "jpeg": ("jpeg", True), "jpeg-fast": ("jpeg", False), "color": ("color", True),
+    "gray": ("gray", True), "grey": ("gray", True),
+    "grayjpeg": ("gray", True), "grayjpeg-fast": ("gray", False),
+}  # fmt: skip
+_FORWARDNESS: dict[object, Forwardness] = {
+    "fluke-forward": "fluke", "fluke": "fluke", 1: "fluke",
+    "scribbler-forward": "scribbler", "scribbler": "scribbler", 0: "scribbler",
+}  # fmt: skip
+
+
+class FlukeCalls(RobotCalls):
+    """The Fluke's sensors, camera and settings."""
+
+    _emitters = 0x07  # Myro's setCommunicate* state: right 1, center 2, left 4
+
+    def _positioned(self, value: object, what: str) -> Position | None:
+        if value is None or (isinstance(value, str) and value.strip().lower() == "all"):
+            return None
+        return _NAMES[position(value, TRIPLE, what)]
+
+    def getObstacle(self, position: object = None) -> Any:
+        """The Fluke's obstacle sensors (larger = nearer): all three as a list, or one of "left",
+        "center"/"middle", "right" (0, 1, 2)."""
+        where = self._positioned(position, "getObstacle")
+        if where is None:
+            return list(self._do(self.robot.get_obstacle()))
+        return self._do(self.robot.get_obstacle(where))
+
+    def getBright(self, window: object = None) -> Any:
+        """Camera brightness of the left, middle and right windows (larger = brighter): a list, or one."""
+        where = self._positioned(window, "getBright")
+        if where is None:
+            return list(self._do(self.robot.get_bright()))
+        return self._do(self.robot.get_bright(where))
+
+    def getBattery(self) -> float:
+        return self._do(self.robot.get_battery())
+
+    def getBlob(self) -> tuple[int, int, int]:
+        """``(pixels, x, y)`` of the colour set with ``configureBlob``."""
+        return self._do(self.robot.get_blob())
+
+    def configureBlob(
+        self,
+        y_low: int = 0,
+        y_high: int = 255,
+        u_low: int = 0,
+        u_high: int = 255,
+        v_low: int = 0,
+        v_high: int = 255,
+        smooth_thresh: int = 4,
+    ) -> None:
+        bounds = (y_low, y_high, u_low, u_high, v_low, v_high)
+        self._do(self.robot.configure_blob(*bounds, threshold=smooth_thresh))
+
+    def setIRPower(self, power: int) -> None:
+        self._do(self.robot.set_ir_power(power))
+
+    def setLEDFront(self, value: object) -> None:
+        """The Fluke's front LED: "on", 1 or True lights it."""
+        on = is_true(value) if isinstance(value, str) else _level(value) >= 1
+        self._do(self.robot.set_led_front(on))
+
+    def setLEDBack(self, value: float) -> None:
+        """The Fluke's back LED, 0 (off) .. 1 (brightest)."""
+        self._do(self.robot.set_led_back(_level(value)))
+
+    def setForwardness(self, direction: object) -> None:
+        """ "fluke-forward" (1) or "scribbler-forward" (0): which end drives ahead."""
+        key = direction.strip().lower() if isinstance(direction, str) else direction
+        if isinstance(key, bool) or not isinstance(key, int | str) or key not in _FORWARDNESS:
+            raise ValueError(
+                f"direction must be 'fluke-forward' or 'scribbler-forward', got {preview(direction)}"
+            )
+        self._do(self.robot.set_forwardness(_FORWARDNESS[key]))
+
+    def getForwardness(self) -> str:
+        return f"{self._do(self.robot.get_forwardness())}-forward"
+
+    def setWhiteBalance(self, value: object) -> None:
+        self._do(self.robot.set_white_balance(is_true(value)))
+
+    # -- IR messages ------------------------------------------------------------------------------
+
+    def getIRMessage(self) -> str:
+        """What the Fluke received by IR since the last call, as text (Myro's str)."""
+        return self._do(self.robot.get_ir_message()).decode("latin-1")
+
+    def sendIRMessage(self, message: str | bytes) -> None:
+        data = message.encode("latin-1") if isinstance(message, str) else message
+        self._do(self.robot.send_ir_message(data))
+
+    def _communicate(self, bit: int, on: bool) -> None:
+        self._emitters = self._emitters | bit if on else self._emitters & ~bit
+        e = self._emitters
+        self._do(self.robot.set_ir_emitters(bool(e & 4), bool(e & 2), bool(e & 1)))
+
+    def setCommunicateLeft(self, on: bool = True) -> None:
+        self._communicate(4, bool(on))
+
+    def setCommunicateCenter(self, on: bool = True) -> None:
+        self._communicate(2, bool(on))
+
+    def setCommunicateRight(self, on: bool = True) -> None:  # Myro's module function called Left: fixed
+        self._communicate(1, bool(on))
+
+    def setCommunicateAll(self, on: bool = True) -> None:
+        self._communicate(7, bool(on))
+
+    # -- camera -----------------------------------------------------------------------------------
+
+    def darkenCamera(self, level: int = 0) -> None:
+        """Fix the camera's exposure, darker for larger ``level`` (for the brightness sensors)."""
+        self._do(self.robot.darken_camera(level))
+
+    def manualCamera(self, gain: int = 0x00, brightness: int = 0x80, exposure: int = 0x41) -> None:
+        self._do(self.robot.manual_camera(gain, brightness, exposure))
+
+    def autoCamera(self, value: int = 0) -> None:
+        """Automatic gain, exposure and white balance again (the Fluke's defaults)."""
+        self._do(self.robot.auto_camera())
+
+    def takePicture(self, mode: str | None = None) -> Picture:
+        """A picture: "jpeg" (the default), "jpeg-fast", "color", "gray"/"grey", "grayjpeg",
+        "grayjpeg-fast", or "blob" (white where configureBlob's colour is)."""
+        key = "jpeg" if mode is None else str(mode).strip().lower()
+        if key == "blob":
+            return _blob_picture(self._do(self.robot.get_blob_runs()))
+        if key not in _MODES:
+            raise ValueError(f"takePicture: no mode {mode!r}; use one of {', '.join([*_MODES, 'blob'])}")
+        core_mode, reliable = _MODES[key]
+        picture = self._do(self.robot.take_picture(core_mode, reliable=reliable))  # type: ignore[arg-type]
+        return Picture.from_core(picture)
+
+    # -- the Fluke 2's -------------------------------------------------------------------------------
+
+    def setPicSize(self, size: str = "small") -> None:
+        """The Fluke 2's picture size: "small" (427x266) or "large" (1280x800)."""
+        self._do(self.robot.set_picture_size(size))  # type: ignore[arg-type]  # the core checks it
+
+    def servo(self, id: int, value: int) -> None:
+        self._do(self.robot.servo(id, value))
+
+    def getFlukeLog(self) -> str:
+        return self._do(self.robot.get_fluke_log())
+
+    def enablePanNetworking(self) -> None:
+        self._do(self.robot.enable_pan_networking())
+
+
+def _level(value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise TypeError(f"an LED level is a number 0..1, got {preview(value)}")
+    return max(0.0, min(1.0, float(value)))
+
+
+def _blob_picture(runs: tuple[int, ...]) -> Picture:
+    """GET_RLE's runs (4-pixel units, outside the colour box first, then inside, alternating) as a
+    256x192 gray picture: 255 where the colour is, 0 elsewhere."""
+    pixels = bytearray(FRAME_WIDTH * FRAME_HEIGHT)
+    at, inside = 0, False
+    for run in runs:
+        end = min(len(pixels), at + run * 4)
+        if inside:
+            pixels[at:end] = b"\xff" * (end - at)
+        at, inside = end, not inside
+    gray = CorePicture(FRAME_WIDTH, FRAME_HEIGHT, "gray", bytes(pixels), 1)
+    return Picture.from_core(gray, mode="blob")

@@ -1,0 +1,264 @@
+"""The private event loop behind the blocking Myro calls: one background thread, started on first use.
+
+Every Myro call builds a coroutine of the async core and waits for it here, so the same layer works in a
+plain script, the REPL, IDLE and Jupyter (where the caller's thread already runs a loop: this module never
+calls ``asyncio.run`` in the caller's thread). Safety as Myro promised (reference/ecosystem.md §2.2): Ctrl-C
+stops every robot before ``KeyboardInterrupt`` ends the program, and ``atexit`` stops and closes them when
+the program exits or crashes.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import atexit
+import concurrent.futures
+import logging
+import signal
+import sys
+import threading
+from collections.abc import Awaitable, Callable, Coroutine
+from types import FrameType
+from typing import Any, Protocol, TypeVar
+
+from ..errors import ScribblerError
+
+__all__ = [
+    "ProgramEndingError",
+    "Stoppable",
+    "call",
+    "in_loop_thread",
+    "loop",
+    "on_shutdown",
+    "register",
+    "stop_all",
+    "submit",
+    "wait",
+]
+
+_log = logging.getLogger(__name__)
+T = TypeVar("T")
+
+STOP_TIMEOUT = 1.0  # how long Ctrl-C waits for the stop packets (a tone in progress delays them)
+CLOSE_TIMEOUT = 3.0  # how long the exit waits for the robots to stop and close
+# Windows cannot interrupt a lock wait with Ctrl-C: wait in slices there so KeyboardInterrupt gets through
+_WAIT_SLICE = 0.1 if sys.platform == "win32" else None
+
+
+class ProgramEndingError(ScribblerError, RuntimeError):
+    """A robot call made while the program is ending (after the exit handler stopped the robots)."""
+
+
+class Stoppable(Protocol):
+    """What the runner needs of a robot: a coroutine that stops it, one that closes it."""
+
+    def stop_now(self) -> Coroutine[Any, Any, None]: ...
+
+    def close_now(self) -> Coroutine[Any, Any, None]: ...
+
+
+class _Runner:
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._thread: threading.Thread | None = None
+        self._robots: dict[int, Stoppable] = {}
+        self._shutdown_jobs: list[Callable[[], Awaitable[None]]] = []
+        self.ending = False
+        self.interrupt_handled = False
+
+    # -- the loop ---------------------------------------------------------------------------------
+
+    def loop(self) -> asyncio.AbstractEventLoop:
+        with self._lock:
+            if self._loop is None:
+                if self.ending:
+                    raise ProgramEndingError("the program is ending: no more robot calls")
+                ready = threading.Event()
+                new_loop = asyncio.new_event_loop()
+                thread = threading.Thread(
+                    target=self._run, args=(new_loop, ready), name="scribbler_aio.myro loop", daemon=True
+                )
+                thread.start()
+                ready.wait()
+                self._loop, self._thread = new_loop, thread
+                atexit.register(self.shutdown)
+                _install_signal_handlers()
+            return self._loop
+
+    @staticmethod
+    def _run(new_loop: asyncio.AbstractEventLoop, ready: threading.Event) -> None:
+        asyncio.set_event_loop(new_loop)
+        new_loop.call_soon(ready.set)
+        try:
+            new_loop.run_forever()
+        finally:
+            pending = [t for t in asyncio.all_tasks(new_loop) if not t.done()]
+            for task in pending:
+                task.cancel()
+            if pending:
+                new_loop.run_until_complete(asyncio.gather(*pending, return_exceptions=True))
+            new_loop.run_until_complete(new_loop.shutdown_asyncgens())
+            new_loop.close()
+
+    def in_loop_thread(self) -> bool:
+        return self._thread is not None and threading.current_thread() is self._thread
+
+    def submit(self, job: Coroutine[Any, Any, T]) -> concurrent.futures.Future[T]:
+        """Start ``job`` on the loop. Jobs submitted one after another start in that order."""
+        if self.in_loop_thread():
+            job.close()
+            raise RuntimeError(
+                "a blocking Myro call was made from inside the robots' event loop (an async callback): "
+                "use the async API (scribbler_aio.Robot) there"
+            )
+        if self.ending:
+            job.close()
+            raise ProgramEndingError("the program is ending: the robots are stopped, no more robot calls")
+        return asyncio.run_coroutine_threadsafe(job, self.loop())
+
+    def wait(self, future: concurrent.futures.Future[T], timeout: float | None = None) -> T:
+        """The job's result. Interrupted (Ctrl-C), the job is cancelled (a timed motion still sends its
+        stop) and every robot is stopped before the interrupt goes on."""
+        try:
+            if _WAIT_SLICE is None:
+                return future.result(timeout)
+            return _sliced_wait(future, timeout)
+        except KeyboardInterrupt:
+            future.cancel()
+            if not self.interrupt_handled:  # our Ctrl-C handler has stopped them already
+                self.stop_all()
+            self.interrupt_handled = False
+            raise
+        except BaseException:
+            future.cancel()
+            raise
+
+    def call(self, job: Coroutine[Any, Any, T], timeout: float | None = None) -> T:
+        return self.wait(self.submit(job), timeout)
+
+    # -- robots -----------------------------------------------------------------------------------
+
+    def register(self, robot: Stoppable) -> Callable[[], None]:
+        """Stop ``robot`` on Ctrl-C and close it at exit; returns the function that forgets it."""
+        key = id(robot)
+        self._robots[key] = robot
+
+        def forget() -> None:
+            self._robots.pop(key, None)
+
+        return forget
+
+    def on_shutdown(self, job: Callable[[], Awaitable[None]]) -> None:
+        """Run ``job()`` on the loop at exit, after the robots are closed (an emulator's end)."""
+        self._shutdown_jobs.append(job)
+
+    def stop_all(self, timeout: float = STOP_TIMEOUT) -> None:
+        """Send every robot its stop, waiting at most ``timeout`` s (the stops still go out after)."""
+        loop, robots = self._loop, list(self._robots.values())
+        if loop is None or not robots or self.in_loop_thread() or loop.is_closed():
+            return
+
+        async def stop_them() -> None:
+            await asyncio.gather(*(r.stop_now() for r in robots), return_exceptions=True)
+
+        future = asyncio.run_coroutine_threadsafe(stop_them(), loop)
+        try:
+            future.result(timeout)
+        except concurrent.futures.TimeoutError:
+            _log.warning("the robots did not confirm the stop within %.1f s", timeout)
+        except Exception as exc:  # a robot that is gone cannot be stopped; the others were
+            _log.debug("stop at interrupt: %s", exc)
+
+    def shutdown(self) -> None:
+        """At exit: stop and close every robot, end the emulators, stop the loop (each step bounded)."""
+        loop = self._loop
+        self.ending = True
+        if loop is None or loop.is_closed():
+            return
+        robots, jobs = list(self._robots.values()), list(self._shutdown_jobs)
+        self._robots.clear()
+
+        async def close_them() -> None:
+            await asyncio.gather(*(r.close_now() for r in robots), return_exceptions=True)
+            await asyncio.gather(*(job() for job in jobs), return_exceptions=True)
+
+        try:
+            asyncio.run_coroutine_threadsafe(close_them(), loop).result(CLOSE_TIMEOUT)
+        except BaseException as exc:  # exiting anyway: a robot that cannot be closed is left to the OS
+            _log.warning("closing the robots at exit: %r", exc)
+        loop.call_soon_threadsafe(loop.stop)
+        if self._thread is not None:
+            self._thread.join(CLOSE_TIMEOUT)
+
+
+def _sliced_wait(future: concurrent.futures.Future[T], timeout: float | None) -> T:
+    waited = 0.0
+    while True:
+        try:
+            return future.result(_WAIT_SLICE)
+        except concurrent.futures.TimeoutError:
+            waited += _WAIT_SLICE or 0.0
+            if timeout is not None and waited >= timeout:
+                raise
+
+
+_runner = _Runner()
+
+
+def _on_interrupt(signum: int, frame: FrameType | None) -> None:
+    """Ctrl-C: stop the robots first (Myro's SIGINT handler did a hard stop), then end the program."""
+    _runner.stop_all()
+    _runner.interrupt_handled = True
+    raise KeyboardInterrupt
+
+
+def _on_terminate(signum: int, frame: FrameType | None) -> None:
+    """SIGTERM (an IDE's stop button): exit normally, so the exit handler stops the robots."""
+    raise SystemExit(128 + signum)
+
+
+def _install_signal_handlers() -> None:
+    # only where a program has left Python's defaults alone, and only from the main thread (the only
+    # one allowed to set them); Jupyter and IDEs that installed their own keep them
+    if threading.current_thread() is not threading.main_thread():
+        return
+    try:
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            signal.signal(signal.SIGINT, _on_interrupt)
+        if hasattr(signal, "SIGTERM") and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+            signal.signal(signal.SIGTERM, _on_terminate)
+    except ValueError:  # not the main interpreter
+        pass
+
+
+def loop() -> asyncio.AbstractEventLoop:
+    """The private loop (started on first use)."""
+    return _runner.loop()
+
+
+def call(job: Coroutine[Any, Any, T], timeout: float | None = None) -> T:
+    return _runner.call(job, timeout)
+
+
+def submit(job: Coroutine[Any, Any, T]) -> concurrent.futures.Future[T]:
+    return _runner.submit(job)
+
+
+def wait(future: concurrent.futures.Future[T], timeout: float | None = None) -> T:
+    return _runner.wait(future, timeout)
+
+
+def in_loop_thread() -> bool:
+    return _runner.in_loop_thread()
+
+
+def register(robot: Stoppable) -> Callable[[], None]:
+    return _runner.register(robot)
+
+
+def on_shutdown(job: Callable[[], Awaitable[None]]) -> None:
+    _runner.on_shutdown(job)
+
+
+def stop_all(timeout: float = STOP_TIMEOUT) -> None:
+    _runner.stop_all(timeout)

@@ -1,0 +1,182 @@
+"""Myro's robot object, ``Scribbler(port)``: Myro's blocking methods on one async Robot.
+
+Wire values are Myro's own (reference/protocol.md §5), so an old program writes the same packets it did
+under Myro: wheels ``clamp(t - r)`` / ``clamp(t + r)`` from the last translate and rotate (Myro's
+``_lastTranslate`` / ``_lastRotate``, so ``translate`` and ``rotate`` blend), tone lengths
+``int(seconds * 1000)``, names split in two stripped halves. What Myro added around them (fixed sleeps,
+five start-up beeps, GET_INFO twice, a 10 ms sleep per packet) is gone.
+"""
+
+from __future__ import annotations
+
+import random
+import threading
+from collections.abc import Sequence
+from typing import Any
+
+from ..arguments import number
+from ..arguments import seconds as seconds_arg
+from ..protocol import commands as cmds
+from ..protocol.preview import preview
+from . import runner
+from .finding import open_robot, resolve
+from .sensing import SensorCalls, myro_name, version
+
+__all__ = ["Scribbler", "myro_name", "version"]
+
+WHOLE_NOTE = 0.545  # Myro's playSong: seconds of a whole note
+
+
+def _clamp(x: float) -> float:
+    return max(-1.0, min(1.0, x))
+
+
+class Scribbler(SensorCalls):
+    """One robot, as Myro's ``Scribbler(port)``: connects at once and greets like Myro
+    ("Hello, I'm NAME!"). ``port`` is anything ``init`` takes (see :mod:`scribbler_aio.myro.finding`).
+    The robot is stopped on Ctrl-C and stopped and closed when the program ends; ``robot`` is the
+    async :class:`scribbler_aio.Robot` underneath, for anything Myro did not have."""
+
+    def __init__(self, port: object = None) -> None:
+        target = resolve(port)  # TypeError / ValueError before anything is opened
+        robot, how = runner.call(open_robot(target))
+        self.robot = robot
+        self._motion = threading.Lock()
+        self._translate = 0.0
+        self._rotate = 0.0
+        self._forget = runner.register(self)
+        if how:
+            print(how)
+        print(f"Hello, I'm {myro_name(robot.name)}!")
+
+    @property
+    def port(self) -> str:
+        return self.robot.port
+
+    def __repr__(self) -> str:
+        return f"<Scribbler {myro_name(self.robot.name)!r} on {self.robot.port}>"
+
+    # -- the runner's side ------------------------------------------------------------------------
+
+    async def stop_now(self) -> None:
+        await self.robot.stop()
+
+    async def close_now(self) -> None:
+        await self.robot.close()
+
+    def close(self) -> None:
+        """Stop the robot and close its port (Myro's ``closeConnection``)."""
+        self._forget()
+        self._do(self.robot.close())
+
+    # -- motion -----------------------------------------------------------------------------------
+
+    def _drive(self, translate: object, rotate: object, seconds: object = None) -> None:
+        t, r, secs = number(translate, "translate"), number(rotate, "rotate"), seconds_arg(seconds)
+        with self._motion:  # the state and the order of the packets agree, whichever thread calls
+            self._translate, self._rotate = t, r
+            job = runner.submit(self.robot.motors(_clamp(t - r), _clamp(t + r), secs))
+        try:
+            runner.wait(job)
+        finally:
+            if secs is not None:  # Myro: sleep, then stop(), which forgets both
+                with self._motion:
+                    self._translate = self._rotate = 0.0
+
+    def move(self, translate: float, rotate: float, seconds: float | None = None) -> None:
+        """Drive at ``translate`` (-1 back .. 1 forward) while turning at ``rotate`` (positive: left)."""
+        self._drive(translate, rotate, seconds)
+
+    def translate(self, amount: float) -> None:
+        """Change the forward speed only; the last rotation goes on (they blend, as in Myro)."""
+        self._drive(amount, self._rotate)
+
+    def rotate(self, amount: float) -> None:
+        """Change the rotation only; the last forward speed goes on."""
+        self._drive(self._translate, amount)
+
+    def forward(self, speed: float = 1, seconds: float | None = None) -> None:
+        self._drive(number(speed, "speed"), 0, seconds)
+
+    def backward(self, speed: float = 1, seconds: float | None = None) -> None:
+        self._drive(-number(speed, "speed"), 0, seconds)
+
+    def turnLeft(self, speed: float = 1, seconds: float | None = None) -> None:
+        self._drive(0, number(speed, "speed"), seconds)
+
+    def turnRight(self, speed: float = 1, seconds: float | None = None) -> None:
+        self._drive(0, -number(speed, "speed"), seconds)
+
+    def turn(self, direction: object, amount: float = 0.8, seconds: float | None = None) -> None:
+        """``turn("left" | "right" | "straight" | "center", amount)``, or ``turn(rotation)``."""
+        if isinstance(direction, str):
+            way = direction.strip().lower()
+            rotations = {"left": amount, "right": -number(amount, "amount"), "straight": 0, "center": 0}
+            if way not in rotations:
+                raise ValueError(
+                    f"turn(): direction must be 'left', 'right' or 'straight', got {direction!r}"
+                )
+            self._drive(0, rotations[way], seconds)
+        else:
+            self._drive(0, direction, seconds)
+
+    def motors(self, left: float, right: float, seconds: float | None = None) -> None:
+        """Each wheel's speed, -1..1 (Myro: ``move((r + l) / 2, (r - l) / 2)``)."""
+        l_, r_ = number(left, "left"), number(right, "right")
+        self._drive((r_ + l_) / 2.0, (r_ - l_) / 2.0, seconds)
+
+    def stop(self) -> None:
+        with self._motion:
+            self._translate = self._rotate = 0.0
+        self._do(self.robot.stop())
+
+    hardStop = stop
+
+    # -- sound ------------------------------------------------------------------------------------
+
+    def beep(self, duration: Any = 0.5, frequency1: Any = None, frequency2: Any = None) -> None:
+        """A tone of ``duration`` seconds at ``frequency1`` Hz (with ``frequency2``: two at once); no
+        frequency picks one at random (200-9999 Hz), lists of frequencies play one after another.
+        Returns when the tone has ended, as in Myro."""
+        if isinstance(duration, list | tuple):  # beep([440, 880]): Myro's half-second notes
+            duration, frequency1, frequency2 = 0.5, duration, frequency1
+        if frequency1 is None:
+            frequency1 = random.randrange(200, 10000)
+        if isinstance(frequency1, list | tuple):
+            seconds: Sequence[Any] = (
+                frequency2 if isinstance(frequency2, list | tuple) else [None] * len(frequency1)
+            )
+            for f1, f2 in zip(frequency1, seconds, strict=False):
+                self._tone(duration, f1, f2)
+        else:
+            self._tone(duration, frequency1, frequency2)
+
+    def _tone(self, duration: object, frequency: object, frequency2: object) -> None:
+        ms = int(number(duration, "duration (seconds)", minimum=0.0, maximum=65.535) * 1000)
+        hz = int(number(frequency, "frequency (Hz)", minimum=0.0, maximum=65535.0))
+        if frequency2 is None:
+            self._do(self.robot.execute(cmds.SET_SPEAKER, ms, hz))
+        else:
+            hz2 = int(number(frequency2, "frequency2 (Hz)", minimum=0.0, maximum=65535.0))
+            self._do(self.robot.execute(cmds.SET_SPEAKER_2, ms, hz, hz2))
+
+    def playNote(self, note: Sequence[Any], wholeNoteDuration: float = WHOLE_NOTE) -> None:
+        """``(frequency, beats)`` or ``(frequency, frequency2, beats)``; a beat is a whole note."""
+        if len(note) == 2:
+            self.beep(note[1] * wholeNoteDuration, note[0])
+        elif len(note) == 3:
+            self.beep(note[2] * wholeNoteDuration, note[0], note[1])
+        else:
+            raise ValueError(f"a note is (frequency, beats) or (f1, f2, beats), got {preview(note)}")
+
+    def playSong(self, song: Sequence[Sequence[Any]], wholeNoteDuration: float = WHOLE_NOTE) -> None:
+        for note in song:
+            self.playNote(note, wholeNoteDuration)
+
+    def restart(self) -> None:
+        """Myro's start-up sequence is not needed: stop and switch the LEDs off, as it ended."""
+        self.stop()
+        self._do(self.robot.set_led("all", False))
+
+    def update(self) -> None:
+        """Myro's no-op for a Scribbler."""
