@@ -1,0 +1,7 @@
+"""``python -m examples.dashboard``: see :mod:`examples.dashboard.app`."""
+
+import sys
+
+from .app import main
+
+sys.exit(main())

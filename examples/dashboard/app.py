@@ -1,0 +1,199 @@
+"""A web dashboard for a class of robots: every robot of a Fleet on one page, live over a WebSocket.
+
+    python -m examples.dashboard                      # three emulated robots, http://127.0.0.1:8080/
+    python -m examples.dashboard --robots 8           # eight
+    python -m examples.dashboard --port /dev/rfcomm0 --port /dev/rfcomm1
+    python -m examples.dashboard --scan               # every candidate serial port of this machine
+    python examples/dashboard/app.py --once           # serve, read the state once, print it, exit
+    python -m examples.dashboard --port socket://pi-a.local:4001 --port socket://pi-b.local:4001
+
+The page shows each robot's sensors and battery as the server pushes them (the page never polls), drive
+buttons and keys, beep, a name field and the latest picture. Robots that drop out are shown as such and
+come back by themselves (``RobotOptions(reconnect=True)``).
+
+Built on aiohttp: one well-kept package that has both the HTTP server and WebSockets (server and client)
+built in, runs on the asyncio loop the robots already use, and needs no ASGI server beside it. Install
+it with ``pip install 'scribbler-aio[dashboard]'``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import json
+import sys
+from collections.abc import AsyncIterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from aiohttp import ClientSession, WSMsgType, web
+
+import scribbler_aio
+from scribbler_aio import Fleet, RobotOptions, ScribblerError
+from scribbler_aio.emulator.camera import Scene
+from scribbler_aio.script import robot_ports, run_script, script_parser
+
+if __package__:
+    from .board import Dashboard
+else:  # run as a file: python examples/dashboard/app.py
+    from board import Dashboard  # type: ignore[no-redef]
+
+__all__ = ["emulated", "main", "make_app", "serve"]
+
+STATIC = Path(__file__).resolve().parent / "static"
+BOARD = web.AppKey("board", Dashboard)
+
+
+def make_app(board: Dashboard) -> web.Application:
+    """The page, its WebSocket (``/ws``) and each robot's latest picture (``/robots/{id}/picture``)."""
+    app = web.Application()
+    app[BOARD] = board
+    app.router.add_get("/", index)
+    app.router.add_get("/ws", websocket)
+    app.router.add_get("/robots/{id}/picture", picture)
+    app.router.add_static("/static/", STATIC)
+    return app
+
+
+async def index(request: web.Request) -> web.FileResponse:
+    return web.FileResponse(STATIC / "index.html")
+
+
+async def picture(request: web.Request) -> web.Response:
+    view = request.app[BOARD].views.get(request.match_info["id"])
+    if view is None or view.picture is None:
+        raise web.HTTPNotFound(text="no picture yet")
+    return web.Response(
+        body=view.picture, content_type=view.picture_type, headers={"Cache-Control": "no-store"}
+    )
+
+
+async def websocket(request: web.Request) -> web.WebSocketResponse:
+    """Pushes every robot's snapshot when it changes; takes actions (drive, beep, name, picture)."""
+    board = request.app[BOARD]
+    ws = web.WebSocketResponse(heartbeat=20)
+    await ws.prepare(request)
+    await ws.send_json({"type": "hello", "robots": list(board.views)})
+    listener = board.listen()
+
+    async def send() -> None:  # the only task that writes to this WebSocket
+        while True:
+            for message in await listener.next():
+                await ws.send_json(message)
+
+    sender = asyncio.create_task(send(), name="dashboard websocket sender")
+    rejected = 0
+    try:
+        async for message in ws:
+            if message.type is not WSMsgType.TEXT:
+                continue
+            try:
+                action = json.loads(message.data)
+                if not isinstance(action, dict):
+                    raise ValueError("an action is a JSON object")
+                board.act(action)
+            except (ValueError, TypeError) as exc:  # a malformed action: tell the page, keep going
+                rejected += 1  # one answer per action (never more than this client sent)
+                listener.offer(f"error {rejected}", {"type": "error", "message": str(exc)})
+    finally:
+        board.forget(listener)
+        sender.cancel()
+        await asyncio.gather(sender, return_exceptions=True)  # its own end (cancelled, or the peer gone)
+    return ws
+
+
+@contextlib.asynccontextmanager
+async def serve(board: Dashboard, host: str = "127.0.0.1", port: int = 8080) -> AsyncIterator[str]:
+    """Serve ``board`` on ``host:port`` (0 picks a free port); yields the page's URL."""
+    runner = web.AppRunner(make_app(board), handle_signals=False, access_log=None)
+    await runner.setup()
+    try:
+        site = web.TCPSite(runner, host, port)
+        await site.start()
+        bound = runner.addresses[0][1]
+        yield f"http://{host}:{bound}/"
+    finally:
+        await runner.cleanup()
+
+
+def emulated(count: int) -> list[dict[str, Any]]:
+    """``count`` emulated robots with a Fluke each, Scribbler 1 and 2 alternating: EmulatorConfig keywords."""
+    return [
+        {"robot": "scribbler2" if i % 2 else "scribbler", "fluke": True, "name": f"Robot{i + 1}"}
+        for i in range(count)
+    ]
+
+
+async def read_once(url: str) -> list[dict[str, Any]]:
+    """What a browser would be told first: every robot's snapshot, through the WebSocket."""
+    robots: dict[str, dict[str, Any]] = {}
+    async with ClientSession() as session, session.ws_connect(url + "ws") as ws:
+        hello = await ws.receive_json()
+        while True:
+            message = await ws.receive_json()
+            if message["type"] == "robot":
+                robots[message["robot"]["id"]] = message["robot"]
+            settled = [r for r in robots.values() if r["sensors"] or r["status"] == "offline"]
+            if len(settled) == len(hello["robots"]):
+                return [robots[key] for key in hello["robots"]]
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    parser = script_parser(__doc__, several=True, prog="python -m examples.dashboard")
+    parser.add_argument(
+        "--scan", action="store_true", help="also every candidate serial port of this machine"
+    )
+    parser.add_argument("--robots", type=int, default=3, help="emulated robots without --port (default 3)")
+    parser.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1)")
+    parser.add_argument("--http", type=int, default=8080, help="HTTP port (default 8080, 0 picks one)")
+    parser.add_argument("--interval", type=float, default=0.1, help="seconds between sensor reads")
+    parser.add_argument("--picture-mode", default="jpeg", choices=["jpeg", "color", "gray", "jpeg-gray"])
+    parser.add_argument("--once", action="store_true", help="serve, read the state once, print it, exit")
+    args = parser.parse_args(argv)
+    if not 1 <= args.robots <= 100:
+        parser.error(f"--robots must be 1 to 100, got {args.robots}")
+    if not 0 <= args.http <= 65535:
+        parser.error(f"--http must be a TCP port (0 to 65535), got {args.http}")
+    if not 0 < args.interval <= 60:
+        parser.error(f"--interval must be more than 0 and at most 60 seconds, got {args.interval}")
+    return args
+
+
+async def run(args: argparse.Namespace) -> None:
+    options = RobotOptions(reconnect=True, reconnect_max=5.0)
+    async with contextlib.AsyncExitStack() as stack:
+        ports: list[str] = list(args.port)
+        if args.scan:
+            ports += [port for port in await scribbler_aio.list_ports() if port not in ports]
+            if not ports:
+                raise ScribblerError(
+                    "--scan found no candidate serial port (scribbler-aio ports --all lists all)"
+                )
+        ports = await stack.enter_async_context(robot_ports(ports, emulated(args.robots)))
+        if not args.port and not args.scan:  # the emulator makes its JPEG once: not on the event loop
+            await asyncio.to_thread(Scene().jpeg, True)
+        fleet = await stack.enter_async_context(Fleet.connect(ports, options=options))
+        for port, error in fleet.failures.items():
+            print(f"{port}: not connected yet ({error}); trying again in the background", file=sys.stderr)
+        board = await stack.enter_async_context(
+            Dashboard(fleet, ports, options=options, interval=args.interval, picture_mode=args.picture_mode)
+        )
+        url = await stack.enter_async_context(serve(board, args.host, 0 if args.once else args.http))
+        if args.once:
+            for robot in await read_once(url):
+                seen = f"light {robot['sensors']['light']}" if robot["sensors"] else robot["error"]
+                print(f"{robot['name'] or robot['port']}: {robot['status']}, {seen}")
+            return
+        print(f"Dashboard of {len(ports)} robots on {url} (Ctrl-C to stop)")
+        await asyncio.Event().wait()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parse_args(argv)
+    status = run_script(lambda: run(args), debug=args.debug)
+    return 0 if status == 130 else status  # Ctrl-C is how the server is meant to stop
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,309 @@
+"""What the dashboard knows of each robot of a fleet, kept up to date without blocking the event loop.
+
+Each robot has its own watcher task: it reads the sensors every ``interval`` (and the Fluke's battery
+every ``battery_interval``), follows the robot's lifecycle through its events, and pushes a snapshot to
+every listener when something changed. A picture runs in a task of its own, so it holds only its own
+robot's wire: the other robots' watchers keep reading (and pushing) while it transfers. Nothing here
+knows about HTTP: :mod:`app` serves it to browsers.
+
+A listener keeps at most one pending snapshot per robot (the newest wins), so a slow browser never makes
+the server queue up updates.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import io
+from collections.abc import Awaitable
+from dataclasses import asdict, dataclass, field
+from typing import Any, cast
+
+from scribbler_aio import ConnectionLost, Fleet, Robot, RobotEvent, RobotOptions, RobotState, ScribblerError
+from scribbler_aio.picture import Picture, PictureMode
+
+__all__ = ["Dashboard", "Listener", "RobotView"]
+
+DIRECTIONS = ("forward", "backward", "left", "right", "stop")
+_STATUS = {
+    RobotState.READY: "online",
+    RobotState.RESETTING: "online",
+    RobotState.SETTING_UP: "connecting",
+    RobotState.OPENING: "connecting",
+    RobotState.NEW: "offline",
+    RobotState.RECONNECTING: "reconnecting",
+    RobotState.LOST: "offline",
+    RobotState.CLOSED: "offline",
+}
+
+
+def wheel_speeds(direction: str, speed: float) -> tuple[float, float]:
+    """(left, right) wheel speeds of a drive button, as ``Robot.move`` maps them."""
+    translate, rotate = {
+        "forward": (speed, 0.0), "backward": (-speed, 0.0), "left": (0.0, speed),
+        "right": (0.0, -speed), "stop": (0.0, 0.0),
+    }[direction]  # fmt: skip
+    return translate - rotate, translate + rotate
+
+
+@dataclass(eq=False)
+class RobotView:
+    """One robot as the page shows it; :meth:`snapshot` is what goes over the WebSocket."""
+
+    id: str
+    port: str
+    robot: Robot | None = None
+    status: str = "connecting"
+    error: str | None = None  # why it is offline, or the latest failed action
+    sensors: dict[str, Any] | None = None
+    battery: float | None = None
+    motors: tuple[float, float] = (0.0, 0.0)  # what the dashboard last asked for (left, right)
+    picture: bytes | None = None
+    picture_type: str = "image/jpeg"
+    picture_version: int = 0
+    picture_busy: bool = False
+    updates: int = 0  # snapshots pushed so far: the page shows it, tests count it
+    tasks: set[asyncio.Task[None]] = field(default_factory=set)
+
+    def snapshot(self) -> dict[str, Any]:
+        robot = self.robot
+        try:
+            model, fluke = (robot.model, robot.has_fluke) if robot is not None else (None, False)
+        except ScribblerError:  # not set up yet: its info is not known
+            model, fluke = None, False
+        return {
+            "id": self.id,
+            "port": self.port,
+            "name": robot.name if robot is not None else "",
+            "model": model,
+            "fluke": fluke,
+            "status": self.status,
+            "error": self.error,
+            "sensors": self.sensors,
+            "battery": self.battery,
+            "motors": list(self.motors),
+            "picture": self.picture_version if self.picture is not None else None,
+            "picture_busy": self.picture_busy,
+            "updates": self.updates,
+        }
+
+
+class Listener:
+    """One browser's feed: the newest snapshot of each robot that changed since it last read."""
+
+    def __init__(self) -> None:
+        self._pending: dict[str, dict[str, Any]] = {}
+        self._ready = asyncio.Event()
+
+    def offer(self, key: str, message: dict[str, Any]) -> None:
+        self._pending[key] = message
+        self._ready.set()
+
+    async def next(self) -> list[dict[str, Any]]:
+        """Wait until something changed, then take every pending message."""
+        await self._ready.wait()
+        self._ready.clear()
+        messages, self._pending = list(self._pending.values()), {}
+        return messages
+
+
+class Dashboard:
+    """Watches every robot of ``fleet``; ``ports`` that are not in it (they failed to connect) are
+    shown offline and tried again every ``retry`` seconds. Use as ``async with Dashboard(...)``:
+    leaving it stops the watchers and closes the robots it opened itself (not the fleet's)."""
+
+    def __init__(
+        self,
+        fleet: Fleet,
+        ports: list[str] | None = None,
+        *,
+        options: RobotOptions | None = None,
+        interval: float = 0.1,
+        battery_interval: float = 2.0,
+        retry: float = 2.0,
+        picture_mode: str = "jpeg",
+    ) -> None:
+        everything = list(dict.fromkeys([*(ports or []), *fleet.ports, *fleet.failures]))
+        self.views = {
+            f"r{i}": RobotView(f"r{i}", port, fleet.robots.get(port)) for i, port in enumerate(everything)
+        }
+        for view in self.views.values():
+            failure = fleet.failures.get(view.port)
+            view.error = str(failure) if failure is not None else None
+        self.options = options if options is not None else RobotOptions(reconnect=True)
+        self.interval, self.battery_interval, self.retry = interval, battery_interval, retry
+        self.picture_mode = picture_mode
+        self._listeners: set[Listener] = set()
+        self._tasks: list[asyncio.Task[None]] = []
+        self._opened: list[Robot] = []  # robots this dashboard connected itself, closed on exit
+
+    async def __aenter__(self) -> Dashboard:
+        for view in self.views.values():
+            self._tasks.append(asyncio.create_task(self._watch(view), name=f"dashboard {view.port}"))
+        return self
+
+    async def __aexit__(self, *exc_info: object) -> None:
+        tasks = [*self._tasks, *(t for v in self.views.values() for t in v.tasks)]
+        for task in tasks:
+            task.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)
+        await asyncio.gather(*(robot.close() for robot in self._opened), return_exceptions=True)
+
+    # -- listeners ----------------------------------------------------------------------------------
+
+    def listen(self) -> Listener:
+        """A new feed, primed with every robot's current snapshot."""
+        listener = Listener()
+        for view in self.views.values():
+            listener.offer(view.id, {"type": "robot", "robot": view.snapshot()})
+        self._listeners.add(listener)
+        return listener
+
+    def forget(self, listener: Listener) -> None:
+        self._listeners.discard(listener)
+
+    def push(self, view: RobotView) -> None:
+        view.updates += 1
+        message = {"type": "robot", "robot": view.snapshot()}
+        for listener in self._listeners:
+            listener.offer(view.id, message)
+
+    # -- watching -----------------------------------------------------------------------------------
+
+    async def _watch(self, view: RobotView) -> None:
+        while view.robot is None:  # not connected at start: try again now and then
+            robot = Robot(view.port, self.options)
+            try:
+                await robot.open()
+            except (ScribblerError, OSError) as exc:
+                view.status, view.error = "offline", str(exc)
+                self.push(view)
+                await asyncio.sleep(self.retry)
+                continue
+            self._opened.append(robot)
+            view.robot, view.error = robot, None
+        robot = view.robot
+        unsubscribe = robot.subscribe(lambda event: self._on_event(view, event))
+        loop = asyncio.get_running_loop()
+        next_battery = loop.time()
+        try:
+            while True:
+                changed = self._update_status(view)
+                if view.status == "online":
+                    changed |= await self._read(view, robot, battery=loop.time() >= next_battery)
+                    if loop.time() >= next_battery:
+                        next_battery = loop.time() + self.battery_interval
+                if changed:
+                    self.push(view)
+                await asyncio.sleep(self.interval)
+        finally:
+            unsubscribe()
+
+    def _update_status(self, view: RobotView) -> bool:
+        assert view.robot is not None
+        status = _STATUS[view.robot.state]
+        if status == view.status:
+            return False
+        view.status = status
+        if status == "online":
+            view.error = None
+        return True
+
+    def _on_event(self, view: RobotView, event: RobotEvent) -> None:
+        """Lost and back again are shown at once, not at the next read."""
+        self._update_status(view)
+        if isinstance(event, ConnectionLost):
+            view.error = str(event.error)
+        self.push(view)
+
+    async def _read(self, view: RobotView, robot: Robot, *, battery: bool) -> bool:
+        """One round of sensor reads; whether anything the page shows changed."""
+        try:  # each command is bounded by the link's own deadline
+            sensors = asdict(await robot.get_all())
+            volts = await robot.get_battery() if battery and robot.has_fluke else view.battery
+        except ScribblerError as exc:
+            if view.error == str(exc):
+                return False
+            view.error = str(exc)
+            return True
+        volts = None if volts is None else round(volts, 2)
+        changed = sensors != view.sensors or volts != view.battery or view.error is not None
+        view.sensors, view.battery, view.error = sensors, volts, None
+        return changed
+
+    # -- actions from the page ----------------------------------------------------------------------
+
+    def act(self, message: dict[str, Any]) -> None:
+        """Run one action of the page (``{"robot": "r0" | "all", "action": ...}``) in a task of its
+        own, so a 2 s beep or a picture never holds up the WebSocket or another robot."""
+        target = message.get("robot")
+        if target != "all" and target not in self.views:
+            raise ValueError(f"no robot {target!r} on this dashboard")
+        views = list(self.views.values()) if target == "all" else [self.views[str(target)]]
+        for view in views:
+            if view.robot is None:
+                continue
+            job = self._job(view, view.robot, message)
+            if job is not None:
+                task = asyncio.create_task(self._report(view, job), name=f"dashboard action {view.port}")
+                view.tasks.add(task)
+                task.add_done_callback(view.tasks.discard)
+
+    def _job(self, view: RobotView, robot: Robot, message: dict[str, Any]) -> Awaitable[None] | None:
+        action = message.get("action")
+        if action == "drive":
+            direction = str(message.get("direction"))
+            if direction not in DIRECTIONS:
+                raise ValueError(f"unknown direction {direction!r}")
+            speed = float(message.get("speed", 0.5))
+            return self._drive(view, robot, direction, speed)
+        if action == "beep":
+            return robot.beep(float(message.get("seconds", 0.2)), float(message.get("frequency", 880)))
+        if action == "name":
+            return self._rename(view, robot, str(message.get("name", "")))
+        if action == "picture":
+            return None if view.picture_busy else self._picture(view, robot)
+        raise ValueError(f"unknown action {action!r}")
+
+    async def _report(self, view: RobotView, job: Awaitable[None]) -> None:
+        try:
+            await job
+        except (ScribblerError, ValueError, TypeError) as exc:
+            view.error = str(exc)
+            self.push(view)
+
+    async def _drive(self, view: RobotView, robot: Robot, direction: str, speed: float) -> None:
+        left, right = wheel_speeds(direction, speed)
+        if direction == "stop":
+            await robot.stop()
+        else:
+            await robot.motors(left, right)
+        view.motors = (left, right)
+        self.push(view)
+
+    async def _rename(self, view: RobotView, robot: Robot, name: str) -> None:
+        await robot.set_name(name)
+        self.push(view)
+
+    async def _picture(self, view: RobotView, robot: Robot) -> None:
+        view.picture_busy = True
+        self.push(view)
+        try:
+            picture = await robot.take_picture(cast(PictureMode, self.picture_mode))
+            view.picture, view.picture_type = await encoded(picture)
+            view.picture_version += 1
+        finally:
+            view.picture_busy = False
+            self.push(view)
+
+
+async def encoded(picture: Picture) -> tuple[bytes, str]:
+    """The Fluke's own JPEG as it came, or a PNG made in a worker thread (never on the loop)."""
+    if picture.jpeg is not None:
+        return picture.jpeg, "image/jpeg"
+
+    def png() -> bytes:
+        out = io.BytesIO()
+        picture.to_pillow().save(out, format="PNG")
+        return out.getvalue()
+
+    return await asyncio.to_thread(png), "image/png"
