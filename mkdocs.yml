@@ -17,7 +17,9 @@ extra_css:
 nav:
   - Home: index.md
   - Coming from Myro: coming-from-myro.md
+  - Running Myro programs: myro.md
   - The Fluke 2: fluke2.md
+  - Several hosts, one loop: multi-host.md
   - API reference:
       - Connecting and the Robot: api/robot.md
       - Options: api/options.md

@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from . import cpu, fleet, memory, parser, wire
+from . import bridge, cpu, fleet, memory, myro_init, parser, wire
 from ._common import Config, Section, cpu_model
 
 HERE = Path(__file__).resolve().parent
@@ -25,6 +25,8 @@ BENCHMARKS: dict[str, Callable[[Config], Section | list[Section]]] = {
     "wire": wire.run,  # also the latency figures (e)
     "fleet": fleet.run,
     "memory": memory.run,
+    "myro": myro_init.run,  # Myro's init(): scribbler_aio.myro vs PyPI myro 3.0.0 (issue 14)
+    "bridge": bridge.run,  # socat's serial-over-TCP bridge against the direct pty (docs/multi-host.md)
 }
 # not in the default suite; run with --only NAME
 EXTRA: dict[str, Callable[[Config], Section | list[Section]]] = {

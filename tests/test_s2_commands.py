@@ -225,14 +225,19 @@ def test_motor_stats_moving_and_finished() -> None:
 
 @pytest.mark.parametrize(
     ("name", "hexbytes"),
-    [("GET_MOTOR_STATS", "00 00 00 c0 02"), ("GET_MOTOR_STATS", "00 00 00 c0 ff"), ("GET_DISTANCE", "64"),
+    [("GET_MOTOR_STATS", "00 00 00 c0 02"), ("GET_MOTOR_STATS", "00 00 00 c0 ff"), ("GET_DISTANCE", "65"),
      ("GET_DISTANCE", "ff"), ("GET_IR_EX", "02"), ("GET_LINE_EX", "80")],
 )  # fmt: skip
 def test_impossible_replies_are_protocol_errors(name: str, hexbytes: str) -> None:
-    # the firmware sends move_ready as 0/1, a distance of at most 99 and IR/line bits: anything else is
-    # a corrupted reply
+    # the firmware sends move_ready as 0/1, a distance of at most 99 (100 is let through: the reference
+    # says 0-100) and IR/line bits: anything else is a corrupted reply
     with pytest.raises(ProtocolError):
         by_name(name).reply.decode(bytes.fromhex(hexbytes))
+
+
+def test_a_distance_of_100_is_read_as_the_reference_gives_it() -> None:
+    # firmware 1.1.5 sends at most 99; protocol.md §3.1 gives 0-100, so 100 is a reading, not corruption
+    assert by_name("GET_DISTANCE").reply.decode(b"\x64") == 100
 
 
 BAD_VALUES: list[tuple[str, tuple[Any, ...]]] = [

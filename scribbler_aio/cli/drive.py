@@ -19,7 +19,7 @@ from .sensors import sensor_table
 from .target import robot_for
 from .terminal import KeyReader, LiveView
 
-__all__ = ["MOTIONS", "DriveState", "run_drive"]
+__all__ = ["MOTIONS", "DriveState", "drive_with_keys", "run_drive"]
 
 # key -> (name, translate, rotate) in units of the speed; positive rotate turns left (Robot.move)
 MOTIONS: dict[str, tuple[str, float, float]] = {
@@ -81,7 +81,10 @@ def _view(robot: Robot, state: DriveState) -> str:
     return "\n".join(lines)
 
 
-async def _drive(robot: Robot, keys: KeyReader, state: DriveState, view: LiveView, interval: float) -> None:
+async def drive_with_keys(
+    robot: Robot, keys: KeyReader, state: DriveState, view: LiveView, interval: float
+) -> None:
+    """Keyboard driving (``drive``, Myro's ``joystick()``) until q; the caller stops the robot."""
     view.show(_view(robot, state))
     while True:
         try:
@@ -108,7 +111,7 @@ async def run_drive(args: argparse.Namespace, out: TextIO) -> int:
     async with robot_for(args, out) as robot, keys:
         with LiveView(out) as view:
             try:
-                await _drive(robot, keys, state, view, args.interval)
+                await drive_with_keys(robot, keys, state, view, args.interval)
             finally:
                 state.motion, state.translate, state.rotate = "stopped", 0.0, 0.0
                 with contextlib.suppress(Exception):  # the connection may be what failed

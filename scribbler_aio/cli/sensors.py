@@ -19,7 +19,7 @@ from .failures import EXIT_OK
 from .target import robot_for
 from .terminal import KeyReader, LiveView
 
-__all__ = ["FlukeSenses", "Senses", "read_senses", "run_sensors", "sensor_table"]
+__all__ = ["FlukeSenses", "Senses", "read_senses", "run_sensors", "sensor_table", "watch_sensors"]
 
 LEGEND = "light: larger = darker; ir: 1 = clear; line: 1 = dark; stall: 1 = stalled"
 
@@ -102,7 +102,8 @@ async def _quit_pressed(keys: KeyReader) -> None:
         pass
 
 
-async def _watch(robot: Robot, args: argparse.Namespace, out: TextIO) -> None:
+async def watch_sensors(robot: Robot, args: argparse.Namespace, out: TextIO) -> None:
+    """The live sensor view (``sensors --watch``, Myro's ``senses()``) until q or ``args.count``."""
     count = 0
     async with KeyReader() as keys:
         quitting = asyncio.ensure_future(_quit_pressed(keys))
@@ -129,7 +130,7 @@ async def run_sensors(args: argparse.Namespace, out: TextIO) -> int:
     notice = sys.stderr if args.json else out
     async with robot_for(args, notice) as robot:
         if args.watch:
-            await _watch(robot, args, out)
+            await watch_sensors(robot, args, out)
             return EXIT_OK
         senses = await read_senses(robot)
         if args.json:

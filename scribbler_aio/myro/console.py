@@ -27,15 +27,15 @@ DRIVE_INTERVAL = 0.5
 
 def senses(interval: float = SENSES_INTERVAL) -> None:
     """Show the robot's sensors live, refreshed in place, until ``q`` or Ctrl-C."""
-    from ..cli.sensors import _watch  # the command line's, imported only when used
+    from ..cli.sensors import watch_sensors  # the command line's, imported only when used
 
     robot = _robot()
     options = argparse.Namespace(count=None, json=False, interval=interval)
-    robot._do(_watch(robot.robot, options, sys.stdout))
+    robot._do(watch_sensors(robot.robot, options, sys.stdout))
 
 
 async def _drive_robot(robot: Robot, speed: float, interval: float) -> None:
-    from ..cli.drive import DriveState, _drive
+    from ..cli.drive import DriveState, drive_with_keys
     from ..cli.failures import CommandLineError
     from ..cli.terminal import KeyReader, LiveView
 
@@ -46,7 +46,7 @@ async def _drive_robot(robot: Robot, speed: float, interval: float) -> None:
     async with keys:
         with LiveView(sys.stdout) as view:
             try:
-                await _drive(robot, keys, state, view, interval)
+                await drive_with_keys(robot, keys, state, view, interval)
             finally:
                 with contextlib.suppress(Exception):  # the connection may be what failed
                     await asyncio.shield(robot.stop())

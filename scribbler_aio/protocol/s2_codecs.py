@@ -65,13 +65,15 @@ class _MotorStats(ReplyCodec[MotorStats]):
 
 class _Distance(ReplyCodec[int]):
     """GET_DISTANCE: ``100 - t`` for the highest IR threshold ``t`` (1-127, capped at 100) that still sees
-    the obstacle, so 0 (touching) .. 99 (nothing seen); larger bytes are a corrupted reply."""
+    the obstacle, so 0 (touching) .. 99 (nothing seen) from firmware 1.1.5. 100 is accepted too: the
+    reference gives the range as 0-100 (protocol.md §3.1), so a firmware whose search starts at 0 may send
+    it; larger bytes are a corrupted reply."""
 
     shape = Fixed(1)
 
     def decode(self, data: bytes) -> int:
-        if data[0] > DISTANCE_NONE:
-            raise ProtocolError(f"GET_DISTANCE read {data[0]}, more than {DISTANCE_NONE}")
+        if data[0] > DISTANCE_NONE + 1:
+            raise ProtocolError(f"GET_DISTANCE read {data[0]}, more than {DISTANCE_NONE + 1}")
         return data[0]
 
     def encode(self, value: int) -> bytes:
