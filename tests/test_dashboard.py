@@ -113,7 +113,7 @@ async def test_sensors_and_battery_are_pushed_when_the_robots_change() -> None:
         assert tuple(feed.robots["r0"]["sensors"]["light"]) != (11, 22, 33)  # each robot its own values
 
         assert emus[0].fluke is not None
-        emus[0].fluke.state.battery = 120  # 120 / 20.9813 volts
+        emus[0].fluke.state.battery = 120  # raw A/D units: volts = raw / BATTERY_DIVISOR
         ada = await feed.until("r0", lambda s: s["battery"] == 5.72)
         assert ada["status"] == "online"
 
