@@ -2,8 +2,10 @@
 chromedriver (no browser is downloaded), against emulated robots on ptys in this test's event loop.
 
 It clicks the page's buttons and presses its keys and checks what the emulated robots did, changes the
-emulators' sensors and waits for the page to show the new values, and saves a screenshot for the README
-(docs/dashboard.png). Selenium blocks, so it runs in a worker thread while the loop serves the page.
+emulators' sensors and waits for the page to show the new values, and takes a screenshot: the README's
+(docs/dashboard.png) is written when SCRIBBLER_UPDATE_SCREENSHOT=1, otherwise it goes to the test's own
+folder so a run leaves the tree clean. Selenium blocks, so it runs in a worker thread while the loop serves
+the page.
 """
 
 from __future__ import annotations
@@ -110,12 +112,12 @@ async def test_the_page_drives_the_robots_and_shows_their_sensors(tmp_path: Path
     async with classroom() as (emus, url):
         driver = await asyncio.to_thread(chromium, tmp_path / "profile")
         try:
-            await drive_the_page(driver, emus, url)
+            await drive_the_page(driver, emus, url, tmp_path / "dashboard.png")
         finally:
             await asyncio.to_thread(driver.quit)
 
 
-async def drive_the_page(driver: WebDriver, emus: list[Emulator], url: str) -> None:
+async def drive_the_page(driver: WebDriver, emus: list[Emulator], url: str, scratch: Path) -> None:
     run = asyncio.to_thread
     await run(driver.get, url)
     for robot, name in (("r0", "Ada"), ("r1", "Bob"), ("r2", "Cy")):
@@ -184,6 +186,8 @@ async def drive_the_page(driver: WebDriver, emus: list[Emulator], url: str) -> N
     await run(forward.click)
     await until(lambda: emus[0].state.motors == (50, 50))
     await run(wait, driver, shows("r0", "motors", "0.5 / 0.5"))
-    SCREENSHOT.parent.mkdir(exist_ok=True)
-    assert await run(driver.save_screenshot, str(SCREENSHOT))
-    assert SCREENSHOT.read_bytes().startswith(b"\x89PNG")
+    shot = SCREENSHOT if os.environ.get("SCRIBBLER_UPDATE_SCREENSHOT") == "1" else scratch
+    assert await run(driver.save_screenshot, str(shot))
+    png = shot.read_bytes()
+    assert png.startswith(b"\x89PNG")
+    assert len(png) > 10_000  # a page, not a blank image
