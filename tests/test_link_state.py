@@ -56,6 +56,40 @@ def test_a_whole_reply_read_with_nothing_behind_it_completes_at_once() -> None:
     assert state.parser_idle
 
 
+def test_the_lean_path_still_reads_a_reply_that_is_not_whole_garbled_or_reset() -> None:
+    # begin() leaves the parser untold for a reply that may come whole; every other arrival must still be
+    # read exactly as the parser reads it: a reply in pieces, a wrong echo, a body that fails to decode
+    state = LinkState()
+    state.begin(cmds.GET_ALL, (), "pieces")
+    assert not state.parser_idle  # an exchange is under way, although the parser was not told yet
+    reply = answer(cmds.GET_ALL)
+    assert state.receive(reply[:5], nothing_follows=True) == []
+    assert state.receive(reply[5:], nothing_follows=True) == [Completed("pieces", READING, sensors=True)]
+    assert state.parser_idle
+
+    state.begin(cmds.GET_ALL, (), "wrong echo")
+    events = state.receive(cmds.GET_STALL.encode() + BLOCK, nothing_follows=True)
+    assert [type(e) for e in events] == [Failed, StrayBytes]
+    assert isinstance(events[0], Failed)
+    assert events[0].resync
+
+    state = LinkState()
+    state.begin(cmds.GET_ALL, (), "bad body")
+    bad = cmds.GET_ALL.encode() + bytes([7]) + BLOCK[1:]  # an IR byte of 7 cannot be
+    events = state.receive(bad, nothing_follows=True)
+    assert [type(e) for e in events] == [Failed]
+    assert isinstance(events[0], Failed)
+    assert isinstance(events[0].error, ProtocolError)
+
+    state = LinkState()
+    state.begin(cmds.GET_ALL, (), "reset")
+    frame = broadcast_frame(b"Scribby")
+    events = state.receive(cmds.GET_ALL.encode() + frame[:11], nothing_follows=True)
+    assert [type(e) for e in events] == [ResetHeard, Failed]
+    assert isinstance(events[1], Failed)
+    assert isinstance(events[1].error, RobotResetError)
+
+
 @pytest.mark.parametrize("cut", range(1, 20))
 def test_a_reply_in_two_reads_is_held_until_the_shell_knows_nothing_followed(cut: int) -> None:
     state = LinkState()

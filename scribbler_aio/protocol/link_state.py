@@ -17,15 +17,16 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import ProtocolError
-from .commands import GET_INFO, GET_SERIAL_MEM, Command, Target
+from .commands import GET_INFO, GET_SERIAL_MEM, Command
 from .dialect import DIRECT, Dialect, dialect_for
+from .exchange_plan import NO_EVENTS as _NO_EVENTS
+from .exchange_plan import Plan, plan_exchange
 from .fluke_facts import ORIENTATION_ADDRESS, fluke_forward_from_mark
 from .link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes, completed
 from .link_events import fast_setters as _fast_setters
 from .models import RobotInfo
-from .parser import Broadcast, Expectation, Garbage, ParserState, Reply, ReplyFailed, ReplyParser
+from .parser import Broadcast, Garbage, ParserState, Reply, ReplyFailed, ReplyParser
 from .reply_rules import check_trailer, reset_error, reset_in_reply
-from .shapes import NoReply
 
 __all__ = [
     "Begun",
@@ -39,19 +40,6 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, slots=True)
-class _Plan:
-    """What begin() needs for one (command, packet) under the current modes."""
-
-    command: Command[Any]
-    args: tuple[Any, ...]
-    expectation: Expectation
-    wire_bytes: int
-    busy: float
-    no_reply: bool
-    begun: Begun  # returned as is when the parser gives no early events (the common case)
-
-
 @dataclass(slots=True)
 class _HeldReply:
     tag: Any
@@ -61,7 +49,6 @@ class _HeldReply:
 
 _new_event = object.__new__
 _set_tag, _set_value, _set_sensors = _fast_setters()
-_NO_EVENTS: list[LinkEvent] = []  # never appended to: returned for "nothing happened"
 _BODY, _TRAILER = ParserState.BODY, ParserState.TRAILER
 
 
@@ -70,7 +57,7 @@ class LinkState:
 
     __slots__ = (
         "_broadcasts_expected", "_current", "_dialect", "_discarded", "_discarding", "_echo_mode",
-        "_expectations", "_fluke_forward", "_held", "_parser", "_tag", "_via_fluke", "overrides",
+        "_expectations", "_fluke_forward", "_held", "_lazy", "_parser", "_tag", "_via_fluke", "overrides",
     )  # fmt: skip
 
     def __init__(self) -> None:
@@ -83,14 +70,17 @@ class LinkState:
         # a property: the shell reads it once per command)
         self.overrides = DIRECT.overrides
         # the exchange under way: its plan, the shell's tag, whether a broadcast may precede its echo
-        self._current: _Plan | None = None
+        self._current: Plan | None = None
         self._tag: Any = None
         self._broadcasts_expected = False
         self._held: _HeldReply | None = None
+        # the parser has not been told the current plan yet (a lean exchange): receive() checks the
+        # whole reply itself, and tells the parser only when the bytes are anything else
+        self._lazy = False
         self._discarding = False
         self._discarded = bytearray()
         # for the current modes: (command, packet) -> what begin() needs, computed once
-        self._expectations: dict[tuple[int, bytes], _Plan] = {}
+        self._expectations: dict[tuple[int, bytes], Plan] = {}
 
     # -- modes ------------------------------------------------------------------------------------
 
@@ -159,30 +149,20 @@ class LinkState:
     @property
     def parser_idle(self) -> bool:
         """Nothing expected and nothing buffered (between exchanges)."""
-        return self._parser.state is ParserState.IDLE and self._parser.buffered == 0 and not self._discarded
+        parser = self._parser
+        idle = parser.state is ParserState.IDLE and not parser.buffered
+        return idle and not self._discarded and not self._lazy
 
     # -- an exchange ------------------------------------------------------------------------------
 
-    def _plan(self, command: Command[Any], packet: bytes, args: tuple[Any, ...]) -> _Plan:
-        key = (id(command), packet)
-        cached = self._expectations.get(key)
-        if cached is not None:
-            return cached
-        echo_mode = self._echo_mode
-        if command.sets_echo_mode:
-            echo_mode = bool(args[0])  # the reply already follows the new mode (protocol.md §3.1)
-        trailer = 1 if echo_mode and command.target is Target.ROBOT and not command.resets_robot else 0
-        echoes = command.echo_candidates(packet, via_fluke=self._via_fluke, fluke_forward=self._fluke_forward)
-        made = Expectation(echoes, command.reply.shape, trailer)
+    def _plan(self, command: Command[Any], packet: bytes, args: tuple[Any, ...]) -> Plan:
         if len(self._expectations) >= 64:  # GET_WINDOW.sized() makes new commands: stay bounded
             self._expectations.clear()
-        no_reply = type(made.shape) is NoReply and not echoes
-        relayed = self._dialect.relay_allowance if command.target is Target.ROBOT else 0.0  # a Fluke 2's
-        busy = command.device_time(args) + relayed
-        wire_bytes = len(packet) + made.max_size
-        begun = Begun(packet, made, busy, _NO_EVENTS, wire_bytes)
-        entry = self._expectations[key] = _Plan(command, tuple(args), made, wire_bytes, busy, no_reply, begun)
-        return entry
+        plan = self._expectations[(id(command), packet)] = plan_exchange(
+            command, packet, args, echo_mode=self._echo_mode, via_fluke=self._via_fluke,
+            fluke_forward=self._fluke_forward, relay_allowance=self._dialect.relay_allowance,
+        )  # fmt: skip
+        return plan
 
     def begin(
         self,
@@ -214,6 +194,9 @@ class LinkState:
         self._current = plan
         self._tag = tag
         self._broadcasts_expected = broadcasts_expected
+        if plan.whole and self._held is None and self._parser.idle_and_empty:
+            self._lazy = True  # told to the parser only if the reply is not the whole one (receive)
+            return plan.begun
         early = self._parser.expect(expectation)
         if not early:
             return plan.begun
@@ -228,26 +211,27 @@ class LinkState:
                 self._discarded += data[: 64 - len(self._discarded)]
             return _NO_EVENTS
         current = self._current
-        if nothing_follows and current is not None and self._held is None:
-            body = self._parser.take_whole(data)
-            if body is not None:
-                # the lean path: exactly the reply, in step, and nothing behind it: no hold
-                command = current.command
-                if not command.teaches_modes:
-                    try:
-                        value = command.reply.decode(body)
-                    except ProtocolError:
-                        pass  # reported by the general path below, with the reset-in-reply scan
-                    else:
-                        self._current = None
-                        event: Completed = _new_event(Completed)  # as completed(), without the call
-                        _set_tag(event, self._tag)
-                        _set_value(event, value)
-                        _set_sensors(event, command.updates_sensors)
-                        return [event]
-                events: list[LinkEvent] = []
-                self._reply(Reply(current.expectation.echoes[0], body, b""), events, True)
-                return events
+        if self._lazy:
+            # the lean path: the parser was not told; exactly the whole reply, with nothing behind it
+            self._lazy = False
+            assert current is not None
+            if nothing_follows and len(data) == current.whole and data.startswith(current.echo):
+                body = data[len(current.echo) :]
+                try:
+                    value = current.decode(body)
+                except ProtocolError:
+                    return self._whole(current, body)  # reported with the reset-in-reply scan
+                self._current = None
+                event: Completed = _new_event(Completed)  # as completed(), without the call
+                _set_tag(event, self._tag)
+                _set_value(event, value)
+                _set_sensors(event, current.sensors)
+                return [event]
+            self._parser.expect(current.expectation)  # nothing is buffered, so no early events
+        elif nothing_follows and current is not None and self._held is None:
+            whole = self._parser.take_whole(data)
+            if whole is not None:
+                return self._whole(current, whole)
         parsed = self._parser.feed(data)
         if not parsed:
             if self._held is not None:
@@ -273,10 +257,25 @@ class LinkState:
             events[-1] = Completed(held.tag, held.value, held.command.updates_sensors)
         return events
 
+    def _whole(self, current: Plan, body: bytes) -> list[LinkEvent]:
+        """The reply to ``current`` came whole, in step, and nothing behind it: no hold."""
+        if not current.command.teaches_modes:
+            try:
+                value = current.decode(body)
+            except ProtocolError:
+                pass  # reported by _reply, with the reset-in-reply scan
+            else:
+                self._current = None
+                return [completed(self._tag, value, current.sensors)]
+        events: list[LinkEvent] = []
+        self._reply(Reply(current.expectation.echoes[0], body, b""), events, True)
+        return events
+
     def abandon(self) -> Any:
         """Give up on the exchange under way (the shell's deadline passed); returns its tag. The line
         is discarded from now on: call :meth:`stop_discarding` once it is quiet."""
         current, self._current = self._current, None
+        self._lazy = False
         self.start_discarding()
         return None if current is None else self._tag
 
@@ -309,6 +308,7 @@ class LinkState:
         self._discarded.clear()
         self._discarding = False
         self._current = None
+        self._lazy = False
         return dropped
 
     # -- internals --------------------------------------------------------------------------------

@@ -132,6 +132,11 @@ class ReplyParser:
         self._run(events)
         return events
 
+    @property
+    def idle_and_empty(self) -> bool:
+        """Nothing expected and nothing buffered: the next expectation could not give early events."""
+        return self._state is _IDLE and not self._buf
+
     def cancel(self) -> bytes:
         """Forget the expectation and the buffer (after the link's resync); return the discarded bytes."""
         dropped = bytes(self._buf)

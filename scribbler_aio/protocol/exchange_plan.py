@@ -1,0 +1,71 @@
+"""What the link state needs to begin one exchange: computed once per (command, packet) and modes.
+
+:class:`~scribbler_aio.protocol.link_state.LinkState` caches these; the lean fields let it take a reply
+that arrives whole (echo, then a fixed body, no trailer) without involving the parser at all.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from .commands import Command, Target
+from .link_events import Begun, LinkEvent
+from .parser import Expectation
+from .shapes import Fixed, NoReply
+
+__all__ = ["NO_EVENTS", "Plan", "plan_exchange"]
+
+NO_EVENTS: list[LinkEvent] = []  # never appended to: returned for "nothing happened"
+
+
+@dataclass(frozen=True, slots=True)
+class Plan:
+    """One (command, packet) under the current modes.
+
+    ``whole``: the whole reply's length when it can only be the one echo then a fixed body (no trailer,
+    no mode to learn from it), else 0; with it, ``echo``, the reply's ``decode`` and whether it is the
+    sensor block (``sensors``).
+    """
+
+    command: Command[Any]
+    args: tuple[Any, ...]
+    expectation: Expectation
+    wire_bytes: int
+    busy: float
+    no_reply: bool
+    begun: Begun  # returned as is when the parser gives no early events (the common case)
+    whole: int
+    echo: bytes
+    decode: Any
+    sensors: bool
+
+
+def plan_exchange(
+    command: Command[Any],
+    packet: bytes,
+    args: tuple[Any, ...],
+    *,
+    echo_mode: bool,
+    via_fluke: bool,
+    fluke_forward: bool | None,
+    relay_allowance: float,
+) -> Plan:
+    """The plan of sending ``packet`` (``command`` with ``args``) under these modes."""
+    if command.sets_echo_mode:
+        echo_mode = bool(args[0])  # the reply already follows the new mode (protocol.md §3.1)
+    trailer = 1 if echo_mode and command.target is Target.ROBOT and not command.resets_robot else 0
+    echoes = command.echo_candidates(packet, via_fluke=via_fluke, fluke_forward=fluke_forward)
+    shape = command.reply.shape
+    made = Expectation(echoes, shape, trailer)
+    no_reply = type(shape) is NoReply and not echoes
+    relayed = relay_allowance if command.target is Target.ROBOT else 0.0  # a Fluke 2 relays late (§6)
+    busy = command.device_time(args) + relayed
+    wire_bytes = len(packet) + made.max_size
+    begun = Begun(packet, made, busy, NO_EVENTS, wire_bytes)
+    lean = len(echoes) == 1 and isinstance(shape, Fixed) and not trailer and not command.teaches_modes
+    whole = len(echoes[0]) + shape.size if isinstance(shape, Fixed) and lean else 0
+    return Plan(
+        command, tuple(args), made, wire_bytes, busy, no_reply, begun, whole, echoes[0] if lean else b"",
+        command.reply.decode, command.updates_sensors,
+    )  # fmt: skip
