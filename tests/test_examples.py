@@ -130,15 +130,11 @@ def test_runs_against_the_emulator_without_a_port(name: str) -> None:
         check(result)
 
 
-@pytest.fixture(scope="module")
-def tcp_emulator() -> Iterator[str]:
-    """A Scribbler 2 with a Fluke (it runs every example) served over TCP by another process: what
-    ``--port`` is given."""
+@contextlib.contextmanager
+def emulator_process(*options: str) -> Iterator[str]:
+    """``python -m scribbler_aio.emulator`` with these options in another process, on TCP: its URL."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    command = [
-        sys.executable, "-m", "scribbler_aio.emulator",
-        "--tcp", "127.0.0.1:0", "--robot", "scribbler2", "--fluke",
-    ]  # fmt: skip
+    command = [sys.executable, "-m", "scribbler_aio.emulator", "--tcp", "127.0.0.1:0", *options]
     with subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env) as server:
         try:
             assert server.stdout is not None
@@ -148,6 +144,14 @@ def tcp_emulator() -> Iterator[str]:
         finally:
             server.terminate()
             server.wait(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def tcp_emulator() -> Iterator[str]:
+    """A Scribbler 2 with a Fluke (it runs every example) served over TCP by another process: what
+    ``--port`` is given."""
+    with emulator_process("--robot", "scribbler2", "--fluke") as url:
+        yield url
 
 
 @pytest.mark.parametrize("name", EXAMPLES)

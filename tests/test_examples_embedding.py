@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from .test_examples import emulator_process
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -74,25 +76,8 @@ def test_the_watcher_reads_while_the_driver_drives_and_stops_it_at_the_wall() ->
 @pytest.fixture(scope="module")
 def tcp_emulator() -> Iterator[str]:
     """A robot whose sensors stay as they are (nothing in the way), served by another process."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    command = [
-        sys.executable,
-        "-m",
-        "scribbler_aio.emulator",
-        "--tcp",
-        "127.0.0.1:0",
-        "--robot",
-        "scribbler2",
-    ]
-    with subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env) as server:
-        try:
-            assert server.stdout is not None
-            url = server.stdout.readline().strip()
-            assert url.startswith("socket://127.0.0.1:"), url
-            yield url
-        finally:
-            server.terminate()
-            server.wait(timeout=10)
+    with emulator_process("--robot", "scribbler2") as url:
+        yield url
 
 
 def test_with_nothing_in_the_way_the_whole_route_is_driven_while_reading(tcp_emulator: str) -> None:
