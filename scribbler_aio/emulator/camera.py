@@ -9,12 +9,13 @@ Myro's default blob colour box matches exactly the red bar.
 from __future__ import annotations
 
 import functools
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from ..protocol.models import Window
 from .jpeg import encode_gray, encode_ycbcr422, rgb_to_ycbcr
 
-__all__ = ["EMPTY_WINDOW", "HEIGHT", "WIDTH", "ColourBox", "Scene"]
+__all__ = ["EMPTY_WINDOW", "HEIGHT", "WIDTH", "ColourBox", "Scene", "blob_of"]
 
 WIDTH = 256
 HEIGHT = 192
@@ -122,3 +123,17 @@ def _jpeg(scene: Scene, color: bool) -> tuple[bytes, bytes]:
     cb = bytes((sum(p[1] for p in q) + 2) // 4 for q in quads)
     cr = bytes((sum(p[2] for p in q) + 2) // 4 for q in quads)
     return encode_ycbcr422(y, cb, cr, JPEG_WIDTH, HEIGHT)
+
+
+def blob_of(pixels: Iterable[tuple[int, int]], window: Window | None = None) -> tuple[int, int, int]:
+    """GET_BLOB's answer for these in-box pixels ``(x, y)``: (count, capped at 16 bits, mean x, mean y),
+    counting only those inside ``window`` when one is given (GET_BLOB_WINDOW)."""
+    count = sx = sy = 0
+    for x, y in pixels:
+        if window is None or (window.x_low <= x <= window.x_high and window.y_low <= y <= window.y_high):
+            count += 1
+            sx += x
+            sy += y
+    if not count:
+        return (0, 0, 0)
+    return (min(count, 0xFFFF), sx // count, sy // count)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 
 from ..protocol.models import Window
-from .camera import HEIGHT, WIDTH, ColourBox, Scene
+from .camera import HEIGHT, WIDTH, ColourBox, Scene, blob_of
 from .jpeg import encode_gray, encode_ycbcr422, rgb_to_ycbcr
 
 __all__ = ["blob", "frame", "jpeg", "runs", "window_bytes"]
@@ -113,20 +113,13 @@ def blob(
 ) -> tuple[int, int, int]:
     """(pixel count, mean x, mean y) of the pixels whose unit is inside the colour box (and inside
     ``window``, for GET_BLOB_WINDOW), in picture pixels."""
-    count = sx = sy = 0
-    for unit, (y, u, v) in enumerate(_units(scene, width, height)):
-        if box.contains(y, u, v):
-            for pixel in range(unit * 4, min(unit * 4 + 4, width * height)):
-                px, py = pixel % width, pixel // width
-                if window is None or (
-                    window.x_low <= px <= window.x_high and window.y_low <= py <= window.y_high
-                ):
-                    count += 1
-                    sx += px
-                    sy += py
-    if not count:
-        return (0, 0, 0)
-    return (min(count, 0xFFFF), sx // count, sy // count)
+    inside = (
+        (pixel % width, pixel // width)
+        for unit, (y, u, v) in enumerate(_units(scene, width, height))
+        if box.contains(y, u, v)
+        for pixel in range(unit * 4, min(unit * 4 + 4, width * height))
+    )
+    return blob_of(inside, window)
 
 
 @functools.lru_cache(maxsize=4)

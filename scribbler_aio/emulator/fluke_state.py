@@ -18,7 +18,7 @@ from ..protocol.fluke_facts import (
     SCRIBBLER_FORWARD_MARK,
 )
 from ..protocol.models import Window
-from .camera import EMPTY_WINDOW, HEIGHT, WIDTH, ColourBox, Scene
+from .camera import EMPTY_WINDOW, HEIGHT, WIDTH, ColourBox, Scene, blob_of
 from .config import EmulatorConfig
 
 # SCRIBBLER_FORWARD_MARK is re-exported: the orientation marks are defined in protocol/fluke_facts.py
@@ -102,18 +102,10 @@ class FlukeState:
         if window is None and self.blob is not None:
             return self.blob
         frame = self.scene.frame()
-        count = sx = sy = 0
-        for i in range(0, len(frame), 4):
-            if not self.colour_box.contains(frame[i + 1], frame[i + 2], frame[i]):
-                continue
-            x0, y = (i % 256), i // 256
-            for x in range(x0, x0 + 4):
-                if window is None or (
-                    window.x_low <= x <= window.x_high and window.y_low <= y <= window.y_high
-                ):
-                    count += 1
-                    sx += x
-                    sy += y
-        if not count:
-            return (0, 0, 0)
-        return (min(count, 0xFFFF), sx // count, sy // count)
+        inside = (
+            (x, i // WIDTH)
+            for i in range(0, len(frame), 4)
+            if self.colour_box.contains(frame[i + 1], frame[i + 2], frame[i])
+            for x in range(i % WIDTH, i % WIDTH + 4)
+        )
+        return blob_of(inside, window)
