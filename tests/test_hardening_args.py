@@ -247,16 +247,20 @@ async def assert_still_answers(robot: Robot, emu: Emulator) -> None:
 @pytest.mark.parametrize("method", METHODS, ids=[m.name for m in METHODS])
 async def test_bad_arguments_raise_type_or_value_error_and_write_nothing(method: Method) -> None:
     async with emulated(fluke=method.fluke) as (robot, emu):
-        before, written = list(emu.received), robot.stats.bytes_out
-        problems = [
-            await call_rejected(robot, method.name, kwargs, error) for kwargs, error in method.cases()
-        ]
-        assert [p for p in problems if p] == []
-        assert emu.received == before
-        assert robot.stats.bytes_out == written
-        await assert_still_answers(robot, emu)
-        await getattr(robot, method.name)(**method.good)  # the good call still works
-        await assert_still_answers(robot, emu)
+        await assert_rejects_bad_arguments(robot, emu, method)
+
+
+async def assert_rejects_bad_arguments(robot: Robot, emu: Emulator, method: Method) -> None:
+    """Every bad case of ``method`` raises its error with nothing written; the robot still answers, and
+    the good call still works."""
+    before, written = list(emu.received), robot.stats.bytes_out
+    problems = [await call_rejected(robot, method.name, kwargs, error) for kwargs, error in method.cases()]
+    assert [p for p in problems if p] == []
+    assert emu.received == before
+    assert robot.stats.bytes_out == written
+    await assert_still_answers(robot, emu)
+    await getattr(robot, method.name)(**method.good)  # the good call still works
+    await assert_still_answers(robot, emu)
 
 
 EXECUTE: list[tuple[tuple[Any, ...], type[Exception]]] = [

@@ -17,7 +17,14 @@ from scribbler_aio.emulator import Emulator, EmulatorConfig
 from scribbler_aio.s2 import MM_MAX, Scribbler2Mixin
 
 from .conftest import FAST
-from .test_hardening_args import Method, assert_still_answers, call_rejected, flags, names, real, whole
+from .test_hardening_args import (
+    Method,
+    assert_rejects_bad_arguments,
+    flags,
+    names,
+    real,
+    whole,
+)  # fmt: skip
 
 MM = real(-MM_MAX, MM_MAX)
 ANGLE = real(-(2**15 - 1), 2**15 - 1)
@@ -60,16 +67,7 @@ async def s2_robot() -> AsyncIterator[tuple[Robot, Emulator]]:
 @pytest.mark.parametrize("method", S2_METHODS, ids=[m.name for m in S2_METHODS])
 async def test_bad_arguments_raise_type_or_value_error_and_write_nothing(method: Method) -> None:
     async with s2_robot() as (robot, emu):
-        before, written = list(emu.received), robot.stats.bytes_out
-        problems = [
-            await call_rejected(robot, method.name, kwargs, error) for kwargs, error in method.cases()
-        ]
-        assert [p for p in problems if p] == []
-        assert emu.received == before
-        assert robot.stats.bytes_out == written
-        await assert_still_answers(robot, emu)
-        await getattr(robot, method.name)(**method.good)  # the good call still works
-        await assert_still_answers(robot, emu)
+        await assert_rejects_bad_arguments(robot, emu, method)
 
 
 async def test_numbers_are_rounded_to_what_the_wire_carries() -> None:
