@@ -18,6 +18,8 @@ from .protocol.codecs import ArgValue
 from .protocol.commands import Command
 from .protocol.fluke2_facts import PAN_KEY, PICTURE_SIZES, SERVO_IDS, PictureSizeName, bright_windows
 
+_GAIN, _BRIGHTNESS, _EXPOSURE = MANUAL_DEFAULTS  # Myro's manualCamera() defaults
+
 if TYPE_CHECKING:
     from .fluke import _FlukeSession
     from .protocol.models import Window
@@ -99,7 +101,9 @@ class Fluke2Mixin:
         level = integer(level, "level", minimum=0, maximum=camera.darken_max)
         await self._write_registers(camera.darken(level))
 
-    async def manual_camera(self, gain: int = 0x00, brightness: int = 0x80, exposure: int = 0x41) -> None:
+    async def manual_camera(
+        self, gain: int = _GAIN, brightness: int = _BRIGHTNESS, exposure: int = _EXPOSURE
+    ) -> None:
         """Myro's manualCamera: automatic control off, then ``gain``, ``brightness`` and ``exposure``
         (0-255 each). A Fluke 2 only switches its camera to manual: other values raise
         FlukeUnsupportedError there (use darken_camera() for its gain)."""

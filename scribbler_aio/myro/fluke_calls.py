@@ -13,10 +13,13 @@ from typing import Any
 from ..fluke import Forwardness, Position
 from ..picture import FRAME_HEIGHT, FRAME_WIDTH
 from ..picture import Picture as CorePicture
+from ..protocol.camera_presets import MANUAL_DEFAULTS
 from ..protocol.preview import preview
 from .calls import RobotCalls
 from .pictures import Picture
 from .words import TRIPLE, is_true, position
+
+_GAIN, _BRIGHTNESS, _EXPOSURE = MANUAL_DEFAULTS  # Myro's manualCamera() defaults
 
 __all__ = ["FlukeCalls"]
 
@@ -138,7 +141,9 @@ class FlukeCalls(RobotCalls):
         """Fix the camera's exposure, darker for larger ``level`` (for the brightness sensors)."""
         self._do(self.robot.darken_camera(level))
 
-    def manualCamera(self, gain: int = 0x00, brightness: int = 0x80, exposure: int = 0x41) -> None:
+    def manualCamera(
+        self, gain: int = _GAIN, brightness: int = _BRIGHTNESS, exposure: int = _EXPOSURE
+    ) -> None:
         self._do(self.robot.manual_camera(gain, brightness, exposure))
 
     def autoCamera(self, value: int = 0) -> None:

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..protocol.camera_presets import MANUAL_DEFAULTS
 from .functions import _robot
 from .pictures import Picture
+
+_GAIN, _BRIGHTNESS, _EXPOSURE = MANUAL_DEFAULTS  # Myro's manualCamera() defaults
 
 __all__ = [
     "wall",
@@ -139,7 +142,7 @@ def darkenCamera(level: int = 0) -> None:
     _robot().darkenCamera(level)
 
 
-def manualCamera(gain: int = 0x00, brightness: int = 0x80, exposure: int = 0x41) -> None:
+def manualCamera(gain: int = _GAIN, brightness: int = _BRIGHTNESS, exposure: int = _EXPOSURE) -> None:
     _robot().manualCamera(gain, brightness, exposure)
 
 
