@@ -165,7 +165,8 @@ async def test_motor_stats_while_moving() -> None:
         assert stats.ready
         assert not stats.finished
         assert (stats.left_velocity, stats.right_velocity) == (60, 60)  # 150 mm/s: 60 counts per 0.1 s
-        await wait_until(lambda: emu.state.drive.pose()[0] > 10)  # at least 5 mm driven
+        # past 5.5 mm: the encoders (2 counts per 0.5 mm unit, whole counts) then show more than 20
+        await wait_until(lambda: emu.state.drive.pose()[0] > 11)
         await robot.stop()
         assert (await robot.get_motor_stats()).finished
         left, right = await robot.get_encoders()
