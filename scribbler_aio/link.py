@@ -63,14 +63,22 @@ class Link(LinkCore):
         before anything is queued or written; FlukeUnsupportedError for a command the dongle cannot do
         (the rows of its dialect replace the table's, protocol/dialect.py).
         """
-        if command in self._state.overrides:
+        overrides = self._state.overrides
+        if overrides and command in overrides:
             command = self._state.resolve(command, self.port)
-        packet = command.bare_packet if not args and command.bare_packet else command.encode(*args)
+        if args or not (packet := command.bare_packet):
+            packet = command.encode(*args)
         if self._transport is None:
             lost = self._lost
             raise ConnectionLostError(str(lost) if lost else f"{self.port}: not connected") from lost
         future: asyncio.Future[T] = self._loop.create_future()
-        request = Request(command, args, packet, future, False, broadcasts_expected)
+        request = self._spare
+        if request is None:
+            request = Request(command, args, packet, future, False, broadcasts_expected)
+        else:  # the last lean exchange's request, which nothing refers to any more (LinkCore._spare)
+            self._spare = None
+            request.command, request.args, request.packet, request.future = command, args, packet, future
+            request.broadcasts_expected = broadcasts_expected
         if (
             self._current is None
             and not self._queue

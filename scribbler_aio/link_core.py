@@ -21,7 +21,8 @@ from .errors import CommandTimeoutError, ConnectionLostError, RobotResetError
 from .link_parts import TRACE, LinkStats, PortLogger, Request, with_port
 from .log_limit import WarningLimiter
 from .options import RobotOptions
-from .protocol.link_state import Completed, Failed, Held, LinkEvent, LinkState, ResetHeard, StrayBytes
+from .protocol.link_events import Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes
+from .protocol.link_state import NOT_WHOLE, LinkState
 from .protocol.models import SensorReading
 from .protocol.parser import Broadcast
 from .transport import read_size_of
@@ -35,41 +36,11 @@ class LinkCore(asyncio.Protocol):
     """One robot's wire: the exchange under way, its deadline, and what the replies mean."""
 
     __slots__ = (
-        "_busy",
-        "_byte_time",
-        "_closed",
-        "_current",
-        "_guard",
-        "_last_rx",
-        "_log",
-        "_loop",
-        "_lost",
-        "_made",
-        "_now",
-        "_on_broadcast",
-        "_on_lost",
-        "_on_sensors",
-        "_opened",
-        "_out_of_sync",
-        "_port_closed",
-        "_queue",
-        "_recovery",
-        "_reply_timeout",
-        "_seq",
-        "_short_read",
-        "_state",
-        "_trace",
-        "_transport",
-        "_wakeup",
-        "_watchdog",
-        "_watchdog_at",
-        "_worker",
-        "last_sensors",
-        "log",
-        "options",
-        "port",
-        "stats",
-        "warning_limit",
+        "_busy", "_byte_time", "_closed", "_current", "_guard", "_last_rx", "_log", "_loop", "_lost",
+        "_made", "_now", "_on_broadcast", "_on_lost", "_on_sensors", "_opened", "_out_of_sync",
+        "_port_closed", "_queue", "_recovery", "_reply_timeout", "_seq", "_short_read", "_spare", "_state",
+        "_trace", "_transport", "_wakeup", "_watchdog", "_watchdog_at", "_worker", "last_sensors", "log",
+        "options", "port", "stats", "warning_limit",
     )  # fmt: skip
 
     def __init__(
@@ -99,6 +70,9 @@ class LinkCore(asyncio.Protocol):
         self._worker: asyncio.Task[None] | None = None
         self._wakeup: asyncio.Future[None] | None = None
         self._current: Request[Any] | None = None
+        # a request the lean path finished: nothing else refers to it (no event named it, the caller
+        # holds only its future), so the next submit() fills it in instead of making one
+        self._spare: Request[Any] | None = None
         self._watchdog: asyncio.TimerHandle | None = None
         self._watchdog_at = math.inf  # when it fires
         self._guard: asyncio.Handle | None = None
@@ -136,22 +110,27 @@ class LinkCore(asyncio.Protocol):
         if self._trace:
             self._log.log(TRACE, "<- %s", data.hex(" "))
         # a read shorter than the read size: the kernel had nothing more, so nothing follows (rule 5)
-        events = self._state.receive(data, len(data) < self._short_read)
+        nothing_follows = len(data) < self._short_read
+        request = self._current
+        if request is not None and (value := self._state.take_whole(data, nothing_follows)) is not NOT_WHOLE:
+            # the lean path: exactly the whole reply to the command on the wire, and no event made
+            # what _complete() does, inlined: this runs once per command, and a call costs
+            self._current = None
+            self.stats.completed += 1
+            if request.command.updates_sensors:
+                self.last_sensors = value
+                if self._on_sensors is not None:
+                    self._sensors_to_listener(value)
+            future = request.future
+            if not future.done():
+                future.set_result(value)
+            if not request.internal:
+                self._spare = request
+            if self._queue or self._recovery is not None:
+                self._kick()
+            return
+        events = self._state.receive(data, nothing_follows)
         if events:
-            if len(events) == 1 and type(event := events[0]) is Completed and event.tag is self._current:
-                # the lean path: the reply to the command on the wire, whole
-                self._current = None
-                self.stats.completed += 1
-                if event.sensors:
-                    self.last_sensors = event.value
-                    if self._on_sensors is not None:
-                        self._sensors_to_listener(event.value)
-                future = event.tag.future  # type: ignore[union-attr]
-                if not future.done():
-                    future.set_result(event.value)
-                if self._queue or self._recovery is not None:
-                    self._kick()
-                return
             self._handle(events)
         elif self._state.discarding:
             self._last_rx = self._loop.time()
@@ -217,14 +196,7 @@ class LinkCore(asyncio.Protocol):
                 request = event.tag  # type: ignore[union-attr]
                 if request is self._current:
                     self._current = None
-                self.stats.completed += 1
-                if event.sensors:  # type: ignore[union-attr]
-                    self.last_sensors = event.value  # type: ignore[union-attr]
-                    if self._on_sensors is not None:
-                        self._sensors_to_listener(event.value)  # type: ignore[union-attr]
-                future = request.future
-                if not future.done():
-                    future.set_result(event.value)  # type: ignore[union-attr]
+                self._complete(request, event.value, event.sensors)  # type: ignore[union-attr]
             elif kind is Held:
                 if event.tag is self._current:  # type: ignore[union-attr]
                     self._current = None
@@ -254,6 +226,17 @@ class LinkCore(asyncio.Protocol):
                     self._log.warning("ignored %d stray bytes: %s%s", len(data), data[:32].hex(" "), more)
         if self._current is None and (self._queue or self._recovery is not None):
             self._kick()
+
+    def _complete(self, request: Request[Any], value: Any, sensors: bool) -> None:
+        """The reply to ``request`` is in (inlined on the lean path in data_received)."""
+        self.stats.completed += 1
+        if sensors:
+            self.last_sensors = value
+            if self._on_sensors is not None:
+                self._sensors_to_listener(value)
+        future = request.future
+        if not future.done():
+            future.set_result(value)
 
     def _sensors_to_listener(self, reading: SensorReading) -> None:
         assert self._on_sensors is not None

@@ -287,9 +287,7 @@ class Robot(FlukeMixin, Scribbler2Mixin):
     # -- sensors ------------------------------------------------------------------------------------
 
     async def get_all(self) -> SensorReading:
-        reading = await self._conn.send(cmds.GET_ALL)
-        assert isinstance(reading, SensorReading)
-        return reading
+        return await self._conn.send(cmds.GET_ALL)
 
     async def get_all_binary(self) -> BinarySensors:
         value = await self._conn.send(cmds.GET_ALL_BINARY)

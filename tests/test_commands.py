@@ -408,6 +408,21 @@ def test_decode_seed_sensor_blocks() -> None:
     )
 
 
+def test_decode_after_reads_the_body_behind_its_echo_and_refuses_a_wrong_echo() -> None:
+    # the lean path's decoder: the whole reply, echo included (the sensor block's own fast decoder and
+    # the generic one every other codec inherits)
+    for command, body, value in (
+        (C.GET_ALL, SEED_BLOCK, C.GET_ALL.reply.decode(SEED_BLOCK)),
+        (C.GET_LIGHT_ALL, bytes.fromhex("07 3e 12 92 3b a9"), (1854, 4754, 15273)),
+    ):
+        echo = command.encode()
+        assert command.reply.decode_after(echo + body, echo) == value
+        with pytest.raises(ProtocolError, match="echo"):
+            command.reply.decode_after(C.GET_STALL.encode() + body, echo)
+    with pytest.raises(ProtocolError, match="impossible"):
+        C.GET_ALL.reply.decode_after(C.GET_ALL.encode() + bytes([2]) + SEED_BLOCK[1:], C.GET_ALL.encode())
+
+
 KNOWN_REPLIES: list[tuple[str, str, Any]] = [
     ("GET_LIGHT_LEFT", "07 3e", 1854),
     ("GET_LIGHT_CENTER", "12 92", 4754),

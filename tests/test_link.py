@@ -90,9 +90,12 @@ async def make_rig() -> AsyncIterator[RigFactory]:
         honour_close: bool = True,
         on_sensors: Callable[[SensorReading], None] | None = None,
         robot: FakeRobot | None = None,
+        read_size: int | None = None,
     ) -> Rig:
         robot = robot if robot is not None else FakeRobot()
         fake = FakeTransport(robot, honour_close=honour_close)
+        if read_size is not None:  # as the serial transport says: a shorter read had nothing behind it
+            fake.scribbler_read_size = read_size  # type: ignore[attr-defined]
         rig = Rig(link=None, fake=fake, robot=robot)  # type: ignore[arg-type]
 
         def sensors_seen(reading: SensorReading) -> None:
@@ -442,6 +445,22 @@ async def test_link_timeout_resyncs_and_probes_once(fast_rig: Rig) -> None:
     assert (stats.timeouts, stats.resyncs, stats.completed) == (1, 1, 2)
     assert_idle(link)
     await check_next_command(rig)
+
+
+async def test_each_command_after_a_lean_reply_is_its_own_request(make_rig: RigFactory) -> None:
+    # the lean path reuses the request object of the reply it just finished: what the next command
+    # reports (its name, its deadline, its value) must be its own, and the finished one's value stands
+    rig = make_rig(FAST, read_size=4096)
+    link, robot = rig.link, rig.robot
+    first = link.submit(cmds.GET_ALL)
+    assert await bounded(first) == reply_value(cmds.GET_ALL, cmds.GET_ALL.encode())
+    robot.answer_next(Answer(drop=True))
+    with pytest.raises(CommandTimeoutError, match="GET_LIGHT_ALL"):
+        await bounded(link.submit(cmds.GET_LIGHT_ALL))
+    assert first.result() == reply_value(cmds.GET_ALL, cmds.GET_ALL.encode())
+    values = await bounded(asyncio.gather(*(link.submit(c) for c in (cmds.GET_IR_ALL, cmds.GET_STALL))))
+    assert values == [reply_value(c, c.encode()) for c in (cmds.GET_IR_ALL, cmds.GET_STALL)]
+    assert_idle(link)
 
 
 @pytest.mark.parametrize("cut", [1, 4, 9, 14, 19])

@@ -19,7 +19,7 @@ from scribbler_aio.errors import ProtocolError, RobotResetError
 from scribbler_aio.protocol import commands as cmds
 from scribbler_aio.protocol.fluke_facts import ORIENTATION_ADDRESS, SCRIBBLER_FORWARD_MARK
 from scribbler_aio.protocol.link_events import Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes
-from scribbler_aio.protocol.link_state import LinkState
+from scribbler_aio.protocol.link_state import NOT_WHOLE, LinkState
 from scribbler_aio.protocol.models import SensorReading
 from scribbler_aio.protocol.wire import broadcast_frame, fluke_rewrite_motors
 
@@ -88,6 +88,56 @@ def test_the_lean_path_still_reads_a_reply_that_is_not_whole_garbled_or_reset() 
     assert [type(e) for e in events] == [ResetHeard, Failed]
     assert isinstance(events[1], Failed)
     assert isinstance(events[1].error, RobotResetError)
+
+
+def test_take_whole_returns_a_lean_replys_value_with_no_event_and_leaves_the_parser_alone() -> None:
+    state = LinkState()
+    for tag in ("a", "b"):  # the second begin() finds the parser untouched, so it is lean again
+        state.begin(cmds.GET_ALL, (), tag)
+        assert state.take_whole(answer(cmds.GET_ALL), nothing_follows=True) == READING
+        assert not state.busy
+        assert state.parser_idle
+    assert state.take_whole(answer(cmds.GET_ALL), nothing_follows=True) is NOT_WHOLE  # no exchange
+
+
+FRAME = broadcast_frame(b"Scribby")
+NOT_TAKEN: dict[str, tuple[list[bytes], bool]] = {
+    "more may follow": ([answer(cmds.GET_ALL)], False),
+    "in pieces": ([answer(cmds.GET_ALL)[:5], answer(cmds.GET_ALL)[5:]], True),
+    "wrong echo": ([cmds.GET_STALL.encode() + BLOCK], True),
+    "bad body": ([cmds.GET_ALL.encode() + bytes([7]) + BLOCK[1:]], True),
+    "reset": ([cmds.GET_ALL.encode() + FRAME[:11]], True),
+    "too long": ([answer(cmds.GET_ALL) + b"\x01"], True),
+    "broadcast first": ([FRAME + answer(cmds.GET_ALL)], True),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NOT_TAKEN))
+def test_take_whole_changes_nothing_for_bytes_that_are_not_the_whole_reply(case: str) -> None:
+    # whatever take_whole() refuses, receive() then reads exactly as it would have without it
+    chunks, nothing_follows = NOT_TAKEN[case]
+    plain, lean = LinkState(), LinkState()
+    plain.begin(cmds.GET_ALL, (), case)
+    lean.begin(cmds.GET_ALL, (), case)
+    for chunk in chunks:
+        assert lean.take_whole(chunk, nothing_follows) is NOT_WHOLE
+        # (errors compare by identity, so the events are compared by their repr)
+        assert repr(lean.receive(chunk, nothing_follows)) == repr(plain.receive(chunk, nothing_follows))
+    assert repr(lean.release_held()) == repr(plain.release_held())
+    assert (lean.busy, lean.parser_idle, lean.buffered) == (plain.busy, plain.parser_idle, plain.buffered)
+
+
+def test_take_whole_leaves_replies_with_a_trailer_or_two_possible_echoes_to_receive() -> None:
+    state = LinkState()
+    state.assume(echo_mode=True)
+    state.begin(cmds.GET_ALL, (), "trailer")
+    assert state.take_whole(answer(cmds.GET_ALL, trailer=True), nothing_follows=True) is NOT_WHOLE
+    state = LinkState()
+    state.assume(via_fluke=True)  # orientation unknown: SET_MOTORS may come back rewritten or not
+    sent = cmds.SET_MOTORS.encode(150, 120)
+    state.begin(cmds.SET_MOTORS, (150, 120), "motors")
+    assert state.take_whole(fluke_rewrite_motors(sent) + BLOCK, nothing_follows=True) is NOT_WHOLE
+    assert completed(state.receive(fluke_rewrite_motors(sent) + BLOCK, nothing_follows=True), "motors")
 
 
 @pytest.mark.parametrize("cut", range(1, 20))
@@ -315,10 +365,16 @@ class LinkStateMachine(RuleBasedStateMachine):
         self.pending += raw
 
     @precondition(lambda self: bool(self.pending))
-    @rule(size=st.integers(1, 25), short=st.booleans())
-    def feed(self, size: int, short: bool) -> None:
+    @rule(size=st.integers(1, 25), short=st.booleans(), lean=st.booleans())
+    def feed(self, size: int, short: bool, lean: bool) -> None:
         chunk, self.pending = self.pending[:size], self.pending[size:]
-        self._take(self.state.receive(chunk, nothing_follows=short and not self.pending))
+        nothing_follows = short and not self.pending
+        if lean and self.current is not None:  # as the shell does: the lean path first
+            value = self.state.take_whole(chunk, nothing_follows)
+            if value is not NOT_WHOLE:
+                self._take([Completed(self.current, value)])
+                return
+        self._take(self.state.receive(chunk, nothing_follows=nothing_follows))
 
     @precondition(lambda self: not self.pending)
     @rule()

@@ -54,16 +54,27 @@ class ReplyCodec(abc.ABC, Generic[T]):
     @abc.abstractmethod
     def encode(self, value: T) -> bytes: ...
 
+    def decode_after(self, data: bytes, echo: bytes) -> T:
+        """``data`` is a whole reply, ``echo`` then this body: the body's value (the link state's lean
+        path). ProtocolError if ``data`` does not start with ``echo`` or the body is malformed."""
+        size = len(echo)
+        if data[:size] != echo:
+            raise ProtocolError("the reply does not start with its echo")
+        return self.decode(data[size:])
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.shape})"
 
 
-_BLOCK = struct.Struct(">2B3H3B")  # IR left/right, light left/center/right, line left/right, stall
-# SensorReading is frozen; setting its slots through their descriptors skips the frozen __setattr__
-# (the hottest decode of all: every SET and GET_ALL answers with this block)
-_SLOTS = vars(SensorReading)
-_SET_IR, _SET_LIGHT, _SET_LINE, _SET_STALL = (_SLOTS[n].__set__ for n in ("ir", "light", "line", "stall"))
+# a robot command's 9-byte echo, then the block: IR left/right, light left/center/right, line
+# left/right, stall (a bare block is decoded behind a stand-in echo, so there is one decoder)
+_ECHO_AND_BLOCK = struct.Struct(">9s2B3H3B")
+_NO_ECHO = bytes(9)
 _new_reading = object.__new__
+
+
+def _impossible(data: bytes) -> ProtocolError:
+    return ProtocolError(f"sensor block with impossible IR/line/stall values: {bytes(data[-11:]).hex(' ')}")
 
 
 class _SensorBlock(ReplyCodec[SensorReading]):
@@ -72,15 +83,27 @@ class _SensorBlock(ReplyCodec[SensorReading]):
     def decode(self, data: bytes) -> SensorReading:
         if len(data) != 11:
             raise ProtocolError(f"a sensor block is 11 bytes, got {len(data)}")
-        ir_l, ir_r, light_l, light_c, light_r, line_l, line_r, stall = _BLOCK.unpack(data)
+        return self.decode_after(_NO_ECHO + data, _NO_ECHO)
+
+    def decode_after(self, data: bytes, echo: bytes) -> SensorReading:
+        if len(data) != 20 or len(echo) != 9:
+            return super().decode_after(data, echo)
+        # the echo and the block in one unpack, the reading made in place (no call: the hottest decode)
+        head, ir_l, ir_r, light_l, light_c, light_r, line_l, line_r, stall = _ECHO_AND_BLOCK.unpack(data)
+        if head != echo:
+            raise ProtocolError("the reply does not start with its echo")
         if (ir_l | ir_r | line_l | line_r | stall) > 1:
             # IR, line and stall are 0/1 on both firmwares: anything else is a corrupted block
-            raise ProtocolError(f"sensor block with impossible IR/line/stall values: {bytes(data).hex(' ')}")
+            raise _impossible(data)
+        # SensorReading is a frozen dataclass without slots: filling its __dict__ skips the frozen
+        # __setattr__ (and costs a quarter of setting slots through their descriptors); the result is
+        # the same reading SensorReading(...) makes
         reading: SensorReading = _new_reading(SensorReading)
-        _SET_IR(reading, (ir_l, ir_r))
-        _SET_LIGHT(reading, (light_l, light_c, light_r))
-        _SET_LINE(reading, (line_l, line_r))
-        _SET_STALL(reading, stall)
+        fields = reading.__dict__
+        fields["ir"] = (ir_l, ir_r)
+        fields["light"] = (light_l, light_c, light_r)
+        fields["line"] = (line_l, line_r)
+        fields["stall"] = stall
         return reading
 
     def encode(self, value: SensorReading) -> bytes:

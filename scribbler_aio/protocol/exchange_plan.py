@@ -24,8 +24,8 @@ class Plan:
     """One (command, packet) under the current modes.
 
     ``whole``: the whole reply's length when it can only be the one echo then a fixed body (no trailer,
-    no mode to learn from it), else 0; with it, ``echo``, the reply's ``decode`` and whether it is the
-    sensor block (``sensors``).
+    no mode to learn from it), else 0; with it, ``echo``, the codec's ``decode_after`` (the whole reply's
+    value, ``echo`` included) and whether it is the sensor block (``sensors``).
     """
 
     command: Command[Any]
@@ -37,7 +37,7 @@ class Plan:
     begun: Begun  # returned as is when the parser gives no early events (the common case)
     whole: int
     echo: bytes
-    decode: Any
+    decode_after: Any
     sensors: bool
 
 
@@ -67,5 +67,5 @@ def plan_exchange(
     whole = len(echoes[0]) + shape.size if isinstance(shape, Fixed) and lean else 0
     return Plan(
         command, tuple(args), made, wire_bytes, busy, no_reply, begun, whole, echoes[0] if lean else b"",
-        command.reply.decode, command.updates_sensors,
+        command.reply.decode_after, command.updates_sensors,
     )  # fmt: skip

@@ -2,13 +2,11 @@
 
 In the spirit of h11's ``Connection`` and asyncpg's ``CoreProtocol``: :class:`LinkState` owns the reply
 parser and every mode that changes how bytes are read (echo mode, whether a Fluke is in front, the
-Fluke's orientation). The I/O shell (``scribbler_aio.link``) calls :meth:`LinkState.begin` right before
-it writes a command, feeds every byte it reads to :meth:`LinkState.receive`, and acts on the events
-(:mod:`~scribbler_aio.protocol.link_events`). Modes change only through this class: a reply to
-SET_ECHO_MODE sets the echo mode (its own reply already follows the new mode), GET_INFO's line says
-whether a Fluke is in front, SET_FORWARDNESS and reading the orientation mark (GET_SERIAL_MEM at
-page 0, offset 0) set the Fluke's orientation, and :meth:`LinkState.assume` states modes known from
-elsewhere. Each exchange carries an opaque ``tag`` from the shell (its request); every event names it.
+Fluke's orientation and dialect: :mod:`~scribbler_aio.protocol.link_modes`, which says how replies teach
+them). The I/O shell (``scribbler_aio.link``) calls :meth:`LinkState.begin` right before it writes a
+command, feeds every byte it reads to :meth:`LinkState.take_whole` (the lean path) or
+:meth:`LinkState.receive`, and acts on the events (:mod:`~scribbler_aio.protocol.link_events`). Each
+exchange carries an opaque ``tag`` from the shell (its request); every event names it.
 """
 
 from __future__ import annotations
@@ -17,14 +15,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import ProtocolError
-from .commands import GET_INFO, GET_SERIAL_MEM, Command
-from .dialect import DIRECT, Dialect, dialect_for
+from .commands import Command
 from .exchange_plan import NO_EVENTS as _NO_EVENTS
 from .exchange_plan import Plan, plan_exchange
-from .fluke_facts import ORIENTATION_ADDRESS, fluke_forward_from_mark
 from .link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes, completed
-from .link_events import fast_setters as _fast_setters
-from .models import RobotInfo
+from .link_modes import LinkModes
 from .parser import Broadcast, Garbage, ParserState, Reply, ReplyFailed, ReplyParser
 from .reply_rules import check_trailer, reset_error, reset_in_reply
 
@@ -35,6 +30,7 @@ __all__ = [
     "Held",
     "LinkEvent",
     "LinkState",
+    "NOT_WHOLE",
     "ResetHeard",
     "StrayBytes",
 ]
@@ -47,28 +43,25 @@ class _HeldReply:
     value: Any
 
 
-_new_event = object.__new__
-_set_tag, _set_value, _set_sensors = _fast_setters()
+NOT_WHOLE: Any = object()  # take_whole(): the bytes are not a lean exchange's whole reply
 _BODY, _TRAILER = ParserState.BODY, ParserState.TRAILER
 
 
-class LinkState:
-    """One robot link's protocol state. Not thread-safe; one exchange at a time."""
+class LinkState(LinkModes):
+    """One robot link's protocol state. Not thread-safe; one exchange at a time. Its modes (echo mode,
+    the Fluke in front, orientation, dialect) and how replies teach them: :class:`LinkModes`."""
 
     __slots__ = (
-        "_broadcasts_expected", "_current", "_dialect", "_discarded", "_discarding", "_echo_mode",
-        "_expectations", "_fluke_forward", "_held", "_lazy", "_parser", "_tag", "_via_fluke", "overrides",
+        "_broadcasts_expected", "_current", "_discarded", "_discarding", "_held", "_lazy", "_parser",
+        "_parser_used", "_tag",
     )  # fmt: skip
 
     def __init__(self) -> None:
+        super().__init__()
         self._parser = ReplyParser()
-        self._echo_mode = False  # the robot appends a trailer byte to every reply (protocol.md §2.1)
-        self._via_fluke = False  # a Fluke relays the robot: SET_MOTORS echoes may be rewritten (§2.3)
-        self._fluke_forward: bool | None = None  # the Fluke's orientation, once known
-        self._dialect = DIRECT  # which rows go on the wire: the Fluke's version says (protocol/dialect.py)
-        # read-only for the shell: a command found here goes through resolve() first (an attribute, not
-        # a property: the shell reads it once per command)
-        self.overrides = DIRECT.overrides
+        # the parser was told or fed something since it was last seen idle and empty (a lean exchange
+        # leaves it untouched, so the next begin() need not ask it)
+        self._parser_used = False
         # the exchange under way: its plan, the shell's tag, whether a broadcast may precede its echo
         self._current: Plan | None = None
         self._tag: Any = None
@@ -79,52 +72,6 @@ class LinkState:
         self._lazy = False
         self._discarding = False
         self._discarded = bytearray()
-        # for the current modes: (command, packet) -> what begin() needs, computed once
-        self._expectations: dict[tuple[int, bytes], Plan] = {}
-
-    # -- modes ------------------------------------------------------------------------------------
-
-    @property
-    def echo_mode(self) -> bool:
-        return self._echo_mode
-
-    @property
-    def via_fluke(self) -> bool:
-        return self._via_fluke
-
-    @property
-    def dialect(self) -> Dialect:
-        """The dongle's dialect, from GET_INFO's Fluke version (direct until then)."""
-        return self._dialect
-
-    def resolve(self, command: Command[Any], port: str = "") -> Command[Any]:
-        """``command``'s row in this dialect; FlukeUnsupportedError for one the dongle cannot do."""
-        return self._dialect.row(command, port)
-
-    @property
-    def fluke_forward(self) -> bool | None:
-        """True: the Fluke rewrites SET_MOTORS; False: it does not; None: not known (either is accepted)."""
-        return self._fluke_forward
-
-    def assume(
-        self,
-        *,
-        echo_mode: bool | None = None,
-        via_fluke: bool | None = None,
-        fluke_forward: bool | None = None,
-        dialect: Dialect | None = None,
-    ) -> None:
-        """State modes known from elsewhere (a robot known to be in echo mode, say). None: unchanged."""
-        if dialect is not None:
-            self._dialect = dialect
-            self.overrides = dialect.overrides
-        if echo_mode is not None:
-            self._echo_mode = bool(echo_mode)
-        if via_fluke is not None:
-            self._via_fluke = bool(via_fluke)
-        if fluke_forward is not None:
-            self._fluke_forward = bool(fluke_forward)
-        self._expectations.clear()
 
     @property
     def busy(self) -> bool:
@@ -158,7 +105,7 @@ class LinkState:
     def _plan(self, command: Command[Any], packet: bytes, args: tuple[Any, ...]) -> Plan:
         if len(self._expectations) >= 64:  # GET_WINDOW.sized() makes new commands: stay bounded
             self._expectations.clear()
-        plan = self._expectations[(id(command), packet)] = plan_exchange(
+        plan = self._expectations[(command, packet)] = plan_exchange(
             command, packet, args, echo_mode=self._echo_mode, via_fluke=self._via_fluke,
             fluke_forward=self._fluke_forward, relay_allowance=self._dialect.relay_allowance,
         )  # fmt: skip
@@ -184,7 +131,7 @@ class LinkState:
         if command.resets_robot:
             # SOFT_RESET: the robot reboots mid-echo; what follows is drained by the shell (§4.2)
             return Begun(packet, None, command.device_time(args), _NO_EVENTS)
-        plan = self._expectations.get((id(command), packet)) or self._plan(command, packet, args)
+        plan = self._expectations.get((command, packet)) or self._plan(command, packet, args)
         if plan.no_reply:
             # a Fluke setting: nothing comes back (protocol.md §3.2); it takes effect before the next
             if command.teaches_modes:
@@ -194,9 +141,10 @@ class LinkState:
         self._current = plan
         self._tag = tag
         self._broadcasts_expected = broadcasts_expected
-        if plan.whole and self._held is None and self._parser.idle_and_empty:
+        if plan.whole and self._held is None and (not self._parser_used or self._parser_settled()):
             self._lazy = True  # told to the parser only if the reply is not the whole one (receive)
             return plan.begun
+        self._parser_used = True
         early = self._parser.expect(expectation)
         if not early:
             return plan.begun
@@ -210,25 +158,14 @@ class LinkState:
             if len(self._discarded) < 64:
                 self._discarded += data[: 64 - len(self._discarded)]
             return _NO_EVENTS
+        self._parser_used = True
         current = self._current
         if self._lazy:
-            # the lean path: the parser was not told; exactly the whole reply, with nothing behind it
+            # a lean exchange the shell did not take whole (take_whole): the parser is told after all
             self._lazy = False
             assert current is not None
-            if nothing_follows and len(data) == current.whole and data.startswith(current.echo):
-                body = data[len(current.echo) :]
-                try:
-                    value = current.decode(body)
-                except ProtocolError:
-                    return self._whole(current, body)  # reported with the reset-in-reply scan
-                self._current = None
-                event: Completed = _new_event(Completed)  # as completed(), without the call
-                _set_tag(event, self._tag)
-                _set_value(event, value)
-                _set_sensors(event, current.sensors)
-                return [event]
             self._parser.expect(current.expectation)  # nothing is buffered, so no early events
-        elif nothing_follows and current is not None and self._held is None:
+        if nothing_follows and current is not None and self._held is None:
             whole = self._parser.take_whole(data)
             if whole is not None:
                 return self._whole(current, whole)
@@ -257,11 +194,33 @@ class LinkState:
             events[-1] = Completed(held.tag, held.value, held.command.updates_sensors)
         return events
 
+    def _parser_settled(self) -> bool:
+        if self._parser.idle_and_empty():
+            self._parser_used = False
+            return True
+        return False
+
+    def take_whole(self, data: bytes, nothing_follows: bool) -> Any:
+        """The lean path, before :meth:`receive`: when ``data`` is exactly the whole reply of a lean
+        exchange (its one echo, then a fixed body, no trailer) and nothing follows it, the reply's
+        decoded value, with the exchange finished and no event made. Otherwise :data:`NOT_WHOLE`, with
+        nothing changed: feed the same bytes to :meth:`receive`, which reports what they are."""
+        current = self._current
+        if not (self._lazy and nothing_follows and current is not None and len(data) == current.whole):
+            return NOT_WHOLE
+        try:
+            value = current.decode_after(data, current.echo)
+        except ProtocolError:
+            return NOT_WHOLE  # a wrong echo or a bad body: receive() reports it, with the reset scan
+        self._lazy = False
+        self._current = None
+        return value
+
     def _whole(self, current: Plan, body: bytes) -> list[LinkEvent]:
         """The reply to ``current`` came whole, in step, and nothing behind it: no hold."""
         if not current.command.teaches_modes:
             try:
-                value = current.decode(body)
+                value = current.command.reply.decode(body)
             except ProtocolError:
                 pass  # reported by _reply, with the reset-in-reply scan
             else:
@@ -377,23 +336,3 @@ class LinkState:
         else:
             self._held = _HeldReply(self._tag, command, value)
             out.append(Held(self._tag))
-
-    def _learn(self, command: Command[Any], args: tuple[Any, ...], value: Any) -> None:
-        """Modes the reply just proved (before the next command is begun)."""
-        if command.sets_echo_mode:
-            self._echo_mode = bool(args[0])
-            self._expectations.clear()
-        elif command.sets_forwardness:
-            self._fluke_forward = bool(args[0])
-            self._expectations.clear()
-        elif command is GET_SERIAL_MEM and tuple(args) == ORIENTATION_ADDRESS and isinstance(value, int):
-            self._fluke_forward = fluke_forward_from_mark(value)
-            self._expectations.clear()
-        elif command is GET_INFO:
-            # GET_INFO: a Fluke in front adds its own "fluke:x.y.z" key to the line (protocol.md §2.3),
-            # and its version says which dialect it speaks (docs/fluke2.md)
-            version = RobotInfo.parse(str(value)).fluke_version
-            self._via_fluke = version is not None
-            self._dialect = dialect = dialect_for(version)[0]
-            self.overrides = dialect.overrides
-            self._expectations.clear()

@@ -21,7 +21,7 @@ __all__ = [
 Model = Literal["Scribbler", "Scribbler2"]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True)
 class SensorReading:
     """The 11-byte GET_ALL sensor block, which also answers every SET command.
 

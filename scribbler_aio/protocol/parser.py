@@ -132,9 +132,9 @@ class ReplyParser:
         self._run(events)
         return events
 
-    @property
     def idle_and_empty(self) -> bool:
-        """Nothing expected and nothing buffered: the next expectation could not give early events."""
+        """Nothing expected and nothing buffered: the next expectation could not give early events (a
+        method, not a property: the link state asks once per command, and a call costs less)."""
         return self._state is _IDLE and not self._buf
 
     def cancel(self) -> bytes:
