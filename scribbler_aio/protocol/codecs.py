@@ -86,10 +86,11 @@ class _SensorBlock(ReplyCodec[SensorReading]):
         return self.decode_after(_NO_ECHO + data, _NO_ECHO)
 
     def decode_after(self, data: bytes, echo: bytes) -> SensorReading:
-        if len(data) != 20 or len(echo) != 9:
-            return super().decode_after(data, echo)
         # the echo and the block in one unpack, the reading made in place (no call: the hottest decode)
-        head, ir_l, ir_r, light_l, light_c, light_r, line_l, line_r, stall = _ECHO_AND_BLOCK.unpack(data)
+        try:
+            head, ir_l, ir_r, light_l, light_c, light_r, line_l, line_r, stall = _ECHO_AND_BLOCK.unpack(data)
+        except struct.error:  # not 20 bytes: an echo of another length, or a reply cut or padded
+            return super().decode_after(data, echo)
         if head != echo:
             raise ProtocolError("the reply does not start with its echo")
         if (ir_l | ir_r | line_l | line_r | stall) > 1:

@@ -124,6 +124,21 @@ class LinkState(LinkModes):
         the robot may still be finishing a name broadcast (the first command after connect or a
         reset), so one before the echo is no reset. Raises TypeError or ValueError for bad arguments,
         RuntimeError while an exchange is under way."""
+        plan = self._expectations.get((command, packet))  # type: ignore[arg-type]
+        if (
+            plan is not None
+            and plan.whole
+            and self._current is None
+            and self._held is None
+            and not self._discarding
+            and not self._parser_used
+        ):
+            # the lean path: a planned exchange whose reply may come whole, and nothing else under way
+            self._current = plan
+            self._tag = tag
+            self._broadcasts_expected = broadcasts_expected
+            self._lazy = True  # told to the parser only if the reply is not the whole one (receive)
+            return plan.begun
         if self._current is not None or self._discarding:
             raise RuntimeError("begin() while an exchange is under way or the line is being discarded")
         if packet is None:
@@ -131,7 +146,7 @@ class LinkState(LinkModes):
         if command.resets_robot:
             # SOFT_RESET: the robot reboots mid-echo; what follows is drained by the shell (§4.2)
             return Begun(packet, None, command.device_time(args), _NO_EVENTS)
-        plan = self._expectations.get((command, packet)) or self._plan(command, packet, args)
+        plan = plan or self._expectations.get((command, packet)) or self._plan(command, packet, args)
         if plan.no_reply:
             # a Fluke setting: nothing comes back (protocol.md §3.2); it takes effect before the next
             if command.teaches_modes:
