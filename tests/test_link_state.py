@@ -100,6 +100,21 @@ def test_take_whole_returns_a_lean_replys_value_with_no_event_and_leaves_the_par
     assert state.take_whole(answer(cmds.GET_ALL), nothing_follows=True) is NOT_WHOLE  # no exchange
 
 
+def test_a_mode_change_drops_the_plan_of_the_last_lean_command() -> None:
+    # the same command object and packet again: begin() looks at the last plan before its dict, so a
+    # mode learned in between must drop it (here: echo mode, which adds a trailer to every reply)
+    state = LinkState()
+    packet = cmds.GET_ALL.bare_packet
+    state.begin(cmds.GET_ALL, (), "a", packet)
+    assert state.take_whole(answer(cmds.GET_ALL), nothing_follows=True) == READING
+    state.begin(cmds.SET_ECHO_MODE, (1,), "echo on")
+    completed(state.receive(answer(cmds.SET_ECHO_MODE, 1, trailer=True), nothing_follows=True), "echo on")
+    state.begin(cmds.GET_ALL, (), "b", packet)
+    assert state.take_whole(answer(cmds.GET_ALL), nothing_follows=True) is NOT_WHOLE
+    assert state.receive(answer(cmds.GET_ALL), nothing_follows=True) == []  # waits for the trailer
+    assert completed(state.receive(bytes([cmds.GET_ALL.opcode]), nothing_follows=True), "b") == READING
+
+
 FRAME = broadcast_frame(b"Scribby")
 NOT_TAKEN: dict[str, tuple[list[bytes], bool]] = {
     "more may follow": ([answer(cmds.GET_ALL)], False),

@@ -29,6 +29,7 @@ class Plan:
     """
 
     command: Command[Any]
+    packet: bytes
     args: tuple[Any, ...]
     expectation: Expectation
     wire_bytes: int
@@ -66,6 +67,6 @@ def plan_exchange(
     lean = len(echoes) == 1 and isinstance(shape, Fixed) and not trailer and not command.teaches_modes
     whole = len(echoes[0]) + shape.size if isinstance(shape, Fixed) and lean else 0
     return Plan(
-        command, tuple(args), made, wire_bytes, busy, no_reply, begun, whole, echoes[0] if lean else b"",
-        command.reply.decode_after, command.updates_sensors,
+        command, packet, tuple(args), made, wire_bytes, busy, no_reply, begun, whole,
+        echoes[0] if lean else b"", command.reply.decode_after, command.updates_sensors,
     )  # fmt: skip

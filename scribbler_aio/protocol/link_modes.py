@@ -24,7 +24,9 @@ __all__ = ["LinkModes"]
 class LinkModes:
     """Echo mode, the Fluke in front, its orientation and dialect; and the plans made under them."""
 
-    __slots__ = ("_dialect", "_echo_mode", "_expectations", "_fluke_forward", "_via_fluke", "overrides")
+    __slots__ = (
+        "_dialect", "_echo_mode", "_expectations", "_fluke_forward", "_last_plan", "_via_fluke", "overrides",
+    )  # fmt: skip
 
     def __init__(self) -> None:
         self._echo_mode = False  # the robot appends a trailer byte to every reply (protocol.md §2.1)
@@ -37,6 +39,12 @@ class LinkModes:
         # for the current modes: (command, packet) -> what begin() needs, computed once (keyed by the
         # command itself, not its id(): a command made by GET_WINDOW.sized() may be collected)
         self._expectations: dict[tuple[Command[Any], bytes], Plan] = {}
+        self._last_plan: Plan | None = None  # the last one begun, looked at before the dict
+
+    def _forget_plans(self) -> None:
+        """The modes changed: every plan made under the old ones is stale."""
+        self._expectations.clear()
+        self._last_plan = None
 
     @property
     def echo_mode(self) -> bool:
@@ -78,20 +86,20 @@ class LinkModes:
             self._via_fluke = bool(via_fluke)
         if fluke_forward is not None:
             self._fluke_forward = bool(fluke_forward)
-        self._expectations.clear()
+        self._forget_plans()
 
 
     def _learn(self, command: Command[Any], args: tuple[Any, ...], value: Any) -> None:
         """Modes the reply just proved (before the next command is begun)."""
         if command.sets_echo_mode:
             self._echo_mode = bool(args[0])
-            self._expectations.clear()
+            self._forget_plans()
         elif command.sets_forwardness:
             self._fluke_forward = bool(args[0])
-            self._expectations.clear()
+            self._forget_plans()
         elif command is GET_SERIAL_MEM and tuple(args) == ORIENTATION_ADDRESS and isinstance(value, int):
             self._fluke_forward = fluke_forward_from_mark(value)
-            self._expectations.clear()
+            self._forget_plans()
         elif command is GET_INFO:
             # GET_INFO: a Fluke in front adds its own "fluke:x.y.z" key to the line (protocol.md §2.3),
             # and its version says which dialect it speaks (docs/fluke2.md)
@@ -99,4 +107,4 @@ class LinkModes:
             self._via_fluke = version is not None
             self._dialect = dialect = dialect_for(version)[0]
             self.overrides = dialect.overrides
-            self._expectations.clear()
+            self._forget_plans()

@@ -104,7 +104,7 @@ class LinkState(LinkModes):
 
     def _plan(self, command: Command[Any], packet: bytes, args: tuple[Any, ...]) -> Plan:
         if len(self._expectations) >= 64:  # GET_WINDOW.sized() makes new commands: stay bounded
-            self._expectations.clear()
+            self._forget_plans()
         plan = self._expectations[(command, packet)] = plan_exchange(
             command, packet, args, echo_mode=self._echo_mode, via_fluke=self._via_fluke,
             fluke_forward=self._fluke_forward, relay_allowance=self._dialect.relay_allowance,
@@ -124,7 +124,9 @@ class LinkState(LinkModes):
         the robot may still be finishing a name broadcast (the first command after connect or a
         reset), so one before the echo is no reset. Raises TypeError or ValueError for bad arguments,
         RuntimeError while an exchange is under way."""
-        plan = self._expectations.get((command, packet))  # type: ignore[arg-type]
+        plan = self._last_plan  # a command sent again and again (GET_ALL in a loop) skips the dict
+        if plan is None or plan.command is not command or plan.packet is not packet:
+            plan = self._expectations.get((command, packet))  # type: ignore[arg-type]
         if (
             plan is not None
             and plan.whole
@@ -134,7 +136,7 @@ class LinkState(LinkModes):
             and not self._parser_used
         ):
             # the lean path: a planned exchange whose reply may come whole, and nothing else under way
-            self._current = plan
+            self._current = self._last_plan = plan
             self._tag = tag
             self._broadcasts_expected = broadcasts_expected
             self._lazy = True  # told to the parser only if the reply is not the whole one (receive)
@@ -158,6 +160,7 @@ class LinkState(LinkModes):
         self._broadcasts_expected = broadcasts_expected
         if plan.whole and self._held is None and (not self._parser_used or self._parser_settled()):
             self._lazy = True  # told to the parser only if the reply is not the whole one (receive)
+            self._last_plan = plan
             return plan.begun
         self._parser_used = True
         early = self._parser.expect(expectation)
