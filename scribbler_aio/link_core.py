@@ -113,8 +113,8 @@ class LinkCore(asyncio.Protocol):
         nothing_follows = len(data) < self._short_read
         request = self._current
         if request is not None and (value := self._state.take_whole(data, nothing_follows)) is not NOT_WHOLE:
-            # the lean path: exactly the whole reply to the command on the wire, and no event made
-            # what _complete() does, inlined: this runs once per command, and a call costs
+            # the lean path: exactly the whole reply to the command on the wire, no event made; then
+            # what _complete() does, inlined (this runs once per command, and a call costs ~2%)
             self._current = None
             self.stats.completed += 1
             if request.command.updates_sensors:

@@ -13,33 +13,11 @@ from .shapes import Fixed, LengthPrefixed, Line, NoReply, ReplyShape, UntilMarke
 from .wire import BROADCAST_SIZE, is_broadcast
 
 __all__ = [
-    "BINARY_SENSORS",
-    "BLOB",
-    "BYTES8",
-    "FLAG",
-    "FLAG_PAIR",
-    "FLUKE_VERSION_LINE",
-    "IMAGE_FRAME",
-    "IR_MESSAGE",
-    "JPEG_HEADER",
-    "JPEG_SCAN",
-    "RUN_LENGTHS",
-    "S16",
-    "U24",
-    "INFO_LINE",
-    "NOTHING",
-    "SENSOR_BLOCK",
-    "STATE_PINS",
-    "U8",
-    "U8_PAIR",
-    "U16",
-    "U16_TRIPLE",
-    "ArgValue",
-    "Param",
-    "RawBytes",
-    "ReplyCodec",
-    "jpeg_scan_codec",
-]
+    "BINARY_SENSORS", "BLOB", "BYTES8", "FLAG", "FLAG_PAIR", "FLUKE_VERSION_LINE", "IMAGE_FRAME",
+    "IR_MESSAGE", "JPEG_HEADER", "JPEG_SCAN", "RUN_LENGTHS", "S16", "U24", "INFO_LINE", "NOTHING",
+    "SENSOR_BLOCK", "STATE_PINS", "U8", "U8_PAIR", "U16", "U16_TRIPLE", "ArgValue", "Param", "RawBytes",
+    "ReplyCodec", "jpeg_scan_codec",
+]  # fmt: skip
 
 T = TypeVar("T")
 
