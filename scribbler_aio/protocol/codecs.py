@@ -51,10 +51,6 @@ _NO_ECHO = bytes(9)
 _new_reading = object.__new__
 
 
-def _impossible(data: bytes) -> ProtocolError:
-    return ProtocolError(f"sensor block with impossible IR/line/stall values: {bytes(data[-11:]).hex(' ')}")
-
-
 class _SensorBlock(ReplyCodec[SensorReading]):
     shape = Fixed(11)
 
@@ -73,7 +69,8 @@ class _SensorBlock(ReplyCodec[SensorReading]):
             raise ProtocolError("the reply does not start with its echo")
         if (ir_l | ir_r | line_l | line_r | stall) > 1:
             # IR, line and stall are 0/1 on both firmwares: anything else is a corrupted block
-            raise _impossible(data)
+            block = bytes(data[-11:]).hex(" ")
+            raise ProtocolError(f"sensor block with impossible IR/line/stall values: {block}")
         # SensorReading is a frozen dataclass without slots: filling its __dict__ skips the frozen
         # __setattr__ (and costs a quarter of setting slots through their descriptors); the result is
         # the same reading SensorReading(...) makes

@@ -22,7 +22,7 @@ from .parser import Broadcast, Expectation
 
 __all__ = [
     "Begun", "Completed", "Failed", "Held", "LinkEvent", "ResetHeard", "StrayBytes",
-    "completed", "fast_setters",
+    "completed",
 ]  # fmt: skip
 
 
@@ -36,16 +36,12 @@ class Completed:
     sensors: bool = False
 
 
-# Completed is made once per command: setting its slots through their descriptors skips the frozen
-# dataclass's __setattr__ (a third of the cost); the result is the same frozen, comparable event.
+# Completed is made once per reply read through the parser (the lean path makes none): setting its
+# slots through their descriptors skips the frozen dataclass's __setattr__ (a third of the cost); the
+# result is the same frozen, comparable event.
 _SLOTS = vars(Completed)
 _SET_TAG, _SET_VALUE, _SET_SENSORS = (_SLOTS[n].__set__ for n in ("tag", "value", "sensors"))
 _new = object.__new__
-
-
-def fast_setters() -> tuple[Any, Any, Any]:
-    """The slot setters of Completed's tag, value and sensors (a hot path inlining completed())."""
-    return _SET_TAG, _SET_VALUE, _SET_SENSORS
 
 
 def completed(tag: Any, value: Any, sensors: bool = False) -> Completed:
