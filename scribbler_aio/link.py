@@ -77,7 +77,10 @@ class Link(LinkCore):
             request = Request(command, args, packet, future, False, broadcasts_expected)
         else:  # the last lean exchange's request, which nothing refers to any more (LinkCore._spare)
             self._spare = None
-            request.command, request.args, request.packet, request.future = command, args, packet, future
+            request.command = command
+            request.args = args
+            request.packet = packet
+            request.future = future
             request.broadcasts_expected = broadcasts_expected
         if (
             self._current is None

@@ -106,11 +106,12 @@ class LinkCore(asyncio.Protocol):
             self._made.set_result(None)
 
     def data_received(self, data: bytes) -> None:
-        self.stats.bytes_in += len(data)
+        size = len(data)
+        self.stats.bytes_in += size
         if self._trace:
             self._log.log(TRACE, "<- %s", data.hex(" "))
         # a read shorter than the read size: the kernel had nothing more, so nothing follows (rule 5)
-        nothing_follows = len(data) < self._short_read
+        nothing_follows = size < self._short_read
         request = self._current
         if request is not None and (value := self._state.take_whole(data, nothing_follows)) is not NOT_WHOLE:
             # the lean path: exactly the whole reply to the command on the wire, no event made; then
@@ -121,9 +122,10 @@ class LinkCore(asyncio.Protocol):
                 self.last_sensors = value
                 if self._on_sensors is not None:
                     self._sensors_to_listener(value)
-            future = request.future
-            if not future.done():
-                future.set_result(value)
+            try:
+                request.future.set_result(value)
+            except asyncio.InvalidStateError:  # cheaper than asking done() first, on the hot path
+                self._log.debug("%s answered after its caller left", request.command.name)
             if not request.internal:
                 self._spare = request
             if self._queue or self._recovery is not None:
@@ -173,7 +175,8 @@ class LinkCore(asyncio.Protocol):
         if begun.expectation is not None:
             self._current = request
             request.allowed = allowed = self._reply_timeout + begun.busy + begun.wire_bytes * self._byte_time
-            request.deadline = deadline = self._now() + allowed
+            clock = self._now  # a plain call of the slot's function (self._now() is a generic method load)
+            request.deadline = deadline = clock() + allowed
             if deadline < self._watchdog_at:  # none armed (inf), or armed for later: arm it for this one
                 if self._watchdog is not None:
                     self._watchdog.cancel()

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from .codecs import ReplyCodec
 from .commands import Command, Target
 from .link_events import Begun, LinkEvent
 from .parser import Expectation
@@ -24,8 +25,8 @@ class Plan:
     """One (command, packet) under the current modes.
 
     ``whole``: the whole reply's length when it can only be the one echo then a fixed body (no trailer,
-    no mode to learn from it), else 0; with it, ``echo``, the codec's ``decode_after`` (the whole reply's
-    value, ``echo`` included) and whether it is the sensor block (``sensors``).
+    no mode to learn from it), else 0; with it, ``echo``, the reply's ``codec`` (its ``decode_after``
+    gives the whole reply's value, ``echo`` included) and whether it is the sensor block (``sensors``).
     """
 
     command: Command[Any]
@@ -38,7 +39,7 @@ class Plan:
     begun: Begun  # returned as is when the parser gives no early events (the common case)
     whole: int
     echo: bytes
-    decode_after: Any
+    codec: ReplyCodec[Any]
     sensors: bool
 
 
@@ -68,5 +69,5 @@ def plan_exchange(
     whole = len(echoes[0]) + shape.size if isinstance(shape, Fixed) and lean else 0
     return Plan(
         command, packet, tuple(args), made, wire_bytes, busy, no_reply, begun, whole,
-        echoes[0] if lean else b"", command.reply.decode_after, command.updates_sensors,
+        echoes[0] if lean else b"", command.reply, command.updates_sensors,
     )  # fmt: skip

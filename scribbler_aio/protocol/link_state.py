@@ -227,7 +227,7 @@ class LinkState(LinkModes):
         if not (self._lazy and nothing_follows and current is not None and len(data) == current.whole):
             return NOT_WHOLE
         try:
-            value = current.decode_after(data, current.echo)
+            value = current.codec.decode_after(data, current.echo)
         except ProtocolError:
             return NOT_WHOLE  # a wrong echo or a bad body: receive() reports it, with the reset scan
         self._lazy = False
