@@ -71,7 +71,8 @@ class Link(LinkCore):
         if self._transport is None:
             lost = self._lost
             raise ConnectionLostError(str(lost) if lost else f"{self.port}: not connected") from lost
-        future: asyncio.Future[T] = self._loop.create_future()
+        new_future = self._new_future  # a plain call (a method call of a slot's value is generic)
+        future: asyncio.Future[T] = new_future()
         request = self._spare
         if request is None:
             request = Request(command, args, packet, future, False, broadcasts_expected)

@@ -9,6 +9,7 @@ port goes. :class:`~scribbler_aio.link.Link` adds the queue, its worker, recover
 from __future__ import annotations
 
 import asyncio
+import functools
 import heapq
 import itertools
 import logging
@@ -36,11 +37,11 @@ class LinkCore(asyncio.Protocol):
     """One robot's wire: the exchange under way, its deadline, and what the replies mean."""
 
     __slots__ = (
-        "_busy", "_byte_time", "_closed", "_current", "_guard", "_last_rx", "_log", "_loop", "_lost",
-        "_made", "_now", "_on_broadcast", "_on_lost", "_on_sensors", "_opened", "_out_of_sync",
-        "_port_closed", "_queue", "_recovery", "_reply_timeout", "_seq", "_short_read", "_spare", "_state",
-        "_trace", "_transport", "_wakeup", "_watchdog", "_watchdog_at", "_worker", "last_sensors", "log",
-        "options", "port", "stats", "warning_limit",
+        "_busy", "_closed", "_current", "_guard", "_last_rx", "_log", "_loop", "_lost", "_made",
+        "_new_future", "_now", "_on_broadcast", "_on_lost", "_on_sensors", "_opened", "_out_of_sync",
+        "_port_closed", "_queue", "_recovery", "_seq", "_short_read", "_spare", "_state", "_trace",
+        "_transport", "_wakeup", "_watchdog", "_watchdog_at", "_worker", "last_sensors", "log", "options",
+        "port", "stats", "warning_limit",
     )  # fmt: skip
 
     def __init__(
@@ -57,7 +58,7 @@ class LinkCore(asyncio.Protocol):
         self.options = options
         self.stats = LinkStats()
         self.last_sensors: SensorReading | None = None  # the latest sensor block (every SET answers one)
-        self._state = LinkState()
+        self._state = LinkState(slack=options.reply_timeout, baudrate=options.baudrate)
         self._on_broadcast = on_broadcast
         self._on_sensors = on_sensors
         self._on_lost = on_lost
@@ -84,15 +85,18 @@ class LinkCore(asyncio.Protocol):
         self._port_closed = loop.create_future()
         self._made = loop.create_future()
         self._last_rx = loop.time()
-        self._byte_time = 10 / options.baudrate  # 8N1
         # the loop's clock; asyncio's own loops read time.monotonic(), so call it without the method
         default_clock = type(loop).time is asyncio.BaseEventLoop.time
         self._now: Callable[[], float] = time.monotonic if default_clock else loop.time
+        # and asyncio's own loops make a future as Future(loop=loop): do that without the method's frame
+        default_futures = type(loop).create_future is asyncio.BaseEventLoop.create_future
+        self._new_future: Callable[[], asyncio.Future[Any]] = (
+            functools.partial(asyncio.Future, loop=loop) if default_futures else loop.create_future
+        )
         # one warning per cause per second, then a count of the ones held back (resync.py uses it too)
         self.warning_limit = WarningLimiter(self._now)
         # raw bytes at TRACE level: decided when the link is made (a check per byte read costs)
         self._trace = _log.isEnabledFor(TRACE)
-        self._reply_timeout = options.reply_timeout
 
     # -- asyncio.Protocol ---------------------------------------------------------------------------
 
@@ -174,7 +178,7 @@ class LinkCore(asyncio.Protocol):
         )
         if begun.expectation is not None:
             self._current = request
-            request.allowed = allowed = self._reply_timeout + begun.busy + begun.wire_bytes * self._byte_time
+            request.allowed = allowed = begun.allowed
             clock = self._now  # a plain call of the slot's function (self._now() is a generic method load)
             request.deadline = deadline = clock() + allowed
             if deadline < self._watchdog_at:  # none armed (inf), or armed for later: arm it for this one

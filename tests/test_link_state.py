@@ -56,6 +56,22 @@ def test_a_whole_reply_read_with_nothing_behind_it_completes_at_once() -> None:
     assert state.parser_idle
 
 
+def test_each_exchange_is_allowed_the_slack_its_busy_time_and_its_bytes_wire_time() -> None:
+    # Begun.allowed is the shell's deadline: slack + the device's busy time + (packet + longest reply)
+    # at the baud rate (8N1), the same on the lean path and through the parser
+    state = LinkState(slack=0.5, baudrate=38400)
+    begun = state.begin(cmds.GET_ALL, (), "a")
+    assert begun.allowed == pytest.approx(0.5 + (9 + 9 + 11) * 10 / 38400)
+    state.receive(answer(cmds.GET_ALL), nothing_follows=True)
+    tone = state.begin(cmds.SET_SPEAKER, (500, 440), "tone")  # 500 ms: the reply comes after the tone
+    assert tone.busy == pytest.approx(0.5)
+    assert tone.allowed == pytest.approx(0.5 + 0.5 + tone.wire_bytes * 10 / 38400)
+    state.receive(answer(cmds.SET_SPEAKER, 500, 440), nothing_follows=True)
+    state.receive(b"IP")  # a broadcast may be starting: the parser holds it, and begin() tells it
+    assert state.begin(cmds.GET_ALL, (), "b").allowed == begun.allowed
+    assert LinkState().begin(cmds.GET_ALL, (), "c").allowed == 0.0  # no slack, no baud rate: nothing
+
+
 def test_the_lean_path_still_reads_a_reply_that_is_not_whole_garbled_or_reset() -> None:
     # begin() leaves the parser untold for a reply that may come whole; every other arrival must still be
     # read exactly as the parser reads it: a reply in pieces, a wrong echo, a body that fails to decode

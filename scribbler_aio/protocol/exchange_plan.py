@@ -52,8 +52,11 @@ def plan_exchange(
     via_fluke: bool,
     fluke_forward: bool | None,
     relay_allowance: float,
+    slack: float = 0.0,
+    byte_time: float = 0.0,
 ) -> Plan:
-    """The plan of sending ``packet`` (``command`` with ``args``) under these modes."""
+    """The plan of sending ``packet`` (``command`` with ``args``) under these modes. ``slack`` and
+    ``byte_time`` (seconds per byte on the wire) make the exchange's time allowance (``Begun.allowed``)."""
     if command.sets_echo_mode:
         echo_mode = bool(args[0])  # the reply already follows the new mode (protocol.md §3.1)
     trailer = 1 if echo_mode and command.target is Target.ROBOT and not command.resets_robot else 0
@@ -64,7 +67,7 @@ def plan_exchange(
     relayed = relay_allowance if command.target is Target.ROBOT else 0.0  # a Fluke 2 relays late (§6)
     busy = command.device_time(args) + relayed
     wire_bytes = len(packet) + made.max_size
-    begun = Begun(packet, made, busy, NO_EVENTS, wire_bytes)
+    begun = Begun(packet, made, busy, NO_EVENTS, wire_bytes, slack + busy + wire_bytes * byte_time)
     lean = len(echoes) == 1 and isinstance(shape, Fixed) and not trailer and not command.teaches_modes
     whole = len(echoes[0]) + shape.size if isinstance(shape, Fixed) and lean else 0
     return Plan(

@@ -95,10 +95,13 @@ LinkEvent = Completed | Held | Failed | ResetHeard | StrayBytes
 class Begun:
     """What :meth:`LinkState.begin` decided: the ``packet`` to write, the ``expectation`` registered
     for its reply (None when nothing comes back), the device's own ``busy`` seconds before it can
-    answer (a tone's length), and the events the parser gave for bytes it already held."""
+    answer (a tone's length), and the events the parser gave for bytes it already held. ``allowed``:
+    the seconds the whole exchange may take, counted from the write (the state's ``slack``, plus
+    ``busy``, plus the time ``wire_bytes`` take at the state's baud rate): the shell's deadline."""
 
     packet: bytes
     expectation: Expectation | None
     busy: float
     events: list[LinkEvent]
     wire_bytes: int = 0  # the packet plus the longest reply allowed (for the deadline's wire time)
+    allowed: float = 0.0

@@ -52,12 +52,17 @@ class LinkState(LinkModes):
     the Fluke in front, orientation, dialect) and how replies teach them: :class:`LinkModes`."""
 
     __slots__ = (
-        "_broadcasts_expected", "_current", "_discarded", "_discarding", "_held", "_lazy", "_parser",
-        "_parser_used", "_tag",
+        "_broadcasts_expected", "_byte_time", "_current", "_discarded", "_discarding", "_held", "_lazy",
+        "_parser", "_parser_used", "_slack", "_tag",
     )  # fmt: skip
 
-    def __init__(self) -> None:
+    def __init__(self, *, slack: float = 0.0, baudrate: float | None = None) -> None:
+        """``slack``: seconds an exchange may take beyond the device's busy time and the wire time of
+        its bytes at ``baudrate`` (8N1; None: wire time not counted); together they make each
+        exchange's ``Begun.allowed``, the shell's deadline."""
         super().__init__()
+        self._slack = slack
+        self._byte_time = 0.0 if baudrate is None else 10 / baudrate
         self._parser = ReplyParser()
         # the parser was told or fed something since it was last seen idle and empty (a lean exchange
         # leaves it untouched, so the next begin() need not ask it)
@@ -108,6 +113,7 @@ class LinkState(LinkModes):
         plan = self._expectations[(command, packet)] = plan_exchange(
             command, packet, args, echo_mode=self._echo_mode, via_fluke=self._via_fluke,
             fluke_forward=self._fluke_forward, relay_allowance=self._dialect.relay_allowance,
+            slack=self._slack, byte_time=self._byte_time,
         )  # fmt: skip
         return plan
 
@@ -166,7 +172,7 @@ class LinkState(LinkModes):
         early = self._parser.expect(expectation)
         if not early:
             return plan.begun
-        return Begun(packet, expectation, plan.busy, self._handle(early), plan.wire_bytes)
+        return Begun(packet, expectation, plan.busy, self._handle(early), plan.wire_bytes, plan.begun.allowed)
 
     def receive(self, data: bytes, nothing_follows: bool = False) -> list[LinkEvent]:
         """Feed bytes read from the wire; returns what they mean. ``nothing_follows``: the shell knows
