@@ -50,6 +50,16 @@ async def line(proc: asyncio.subprocess.Process) -> str:
     return (await asyncio.wait_for(proc.stdout.readline(), 20)).decode().strip()
 
 
+async def driving(emu: Emulator) -> None:
+    """Until the program's motion is on the wire: "driving" is printed before the motion is sent, and a
+    Ctrl-C that comes first only proves that an idle robot stays idle."""
+    loop = asyncio.get_running_loop()
+    give_up = loop.time() + 20
+    while FORWARD not in wire(emu)[len(OUR_INIT) :]:
+        assert loop.time() < give_up, f"the motion never reached the robot: {wire(emu)}"
+        await asyncio.sleep(0.01)
+
+
 INTERRUPTED = """
 import time
 from scribbler_aio.myro import *
@@ -73,6 +83,7 @@ async def test_ctrl_c_stops_the_robot_then_terminate_stops_it_at_exit(motion: st
         assert await line(proc) == f"Connecting to {emu.port}"
         assert await line(proc) == "Hello, I'm Scribby!"
         assert await line(proc) == "driving"
+        await driving(emu)
         proc.send_signal(signal.SIGINT)
         assert await line(proc) == "interrupted"
         # the stop went out before KeyboardInterrupt reached the program
@@ -92,6 +103,7 @@ async def test_uncaught_ctrl_c_ends_the_program_with_the_robot_stopped(tmp_path:
         for _ in range(3):
             last = await line(proc)
         assert last == "driving"
+        await driving(emu)
         proc.send_signal(signal.SIGINT)
         await asyncio.wait_for(proc.wait(), 20)
         assert proc.stderr is not None
