@@ -33,10 +33,8 @@ class Plan:
     packet: bytes
     args: tuple[Any, ...]
     expectation: Expectation
-    wire_bytes: int
-    busy: float
     no_reply: bool
-    begun: Begun  # returned as is when the parser gives no early events (the common case)
+    begun: Begun  # returned as is when the parser gives no early events; its busy time and allowance
     whole: int
     echo: bytes
     codec: ReplyCodec[Any]
@@ -71,6 +69,6 @@ def plan_exchange(
     lean = len(echoes) == 1 and isinstance(shape, Fixed) and not trailer and not command.teaches_modes
     whole = len(echoes[0]) + shape.size if isinstance(shape, Fixed) and lean else 0
     return Plan(
-        command, packet, tuple(args), made, wire_bytes, busy, no_reply, begun, whole,
+        command, packet, tuple(args), made, no_reply, begun, whole,
         echoes[0] if lean else b"", command.reply, command.updates_sensors,
     )  # fmt: skip

@@ -11,7 +11,7 @@ exchange carries an opaque ``tag`` from the shell (its request); every event nam
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from ..errors import ProtocolError
@@ -159,7 +159,7 @@ class LinkState(LinkModes):
             # a Fluke setting: nothing comes back (protocol.md §3.2); it takes effect before the next
             if command.teaches_modes:
                 self._learn(command, args, None)
-            return Begun(packet, None, plan.busy, [Completed(tag, None)])
+            return Begun(packet, None, plan.begun.busy, [Completed(tag, None)])
         expectation = plan.expectation
         self._current = plan
         self._tag = tag
@@ -172,7 +172,7 @@ class LinkState(LinkModes):
         early = self._parser.expect(expectation)
         if not early:
             return plan.begun
-        return Begun(packet, expectation, plan.busy, self._handle(early), plan.wire_bytes, plan.begun.allowed)
+        return replace(plan.begun, events=self._handle(early))
 
     def receive(self, data: bytes, nothing_follows: bool = False) -> list[LinkEvent]:
         """Feed bytes read from the wire; returns what they mean. ``nothing_follows``: the shell knows
