@@ -423,6 +423,29 @@ def test_decode_after_reads_the_body_behind_its_echo_and_refuses_a_wrong_echo() 
         C.GET_ALL.reply.decode_after(C.GET_ALL.encode() + bytes([2]) + SEED_BLOCK[1:], C.GET_ALL.encode())
 
 
+@pytest.mark.parametrize("bits", range(32))
+def test_every_combination_of_the_0_1_sensors_decodes(bits: int) -> None:
+    # IR, line and stall are read as pairs of 0/1 bytes: every combination, both decoders
+    ir, line, stall = (bits >> 4 & 1, bits >> 3 & 1), (bits >> 2 & 1, bits >> 1 & 1), bits & 1
+    body = bytes(ir) + bytes.fromhex("01 02 03 04 05 06") + bytes(line) + bytes([stall])
+    value = SensorReading(ir=ir, light=(0x0102, 0x0304, 0x0506), line=line, stall=stall)
+    echo = C.GET_ALL.encode()
+    assert C.GET_ALL.reply.decode(body) == value
+    assert C.GET_ALL.reply.decode_after(echo + body, echo) == value
+
+
+@pytest.mark.parametrize("position", [0, 1, 8, 9, 10], ids=["irL", "irR", "lineL", "lineR", "stall"])
+@pytest.mark.parametrize("byte", [2, 0x80, 0xFF])
+def test_a_0_1_sensor_above_1_is_refused_by_both_decoders(position: int, byte: int) -> None:
+    body = bytearray(SEED_BLOCK)
+    body[position] = byte
+    echo = C.GET_ALL.encode()
+    with pytest.raises(ProtocolError, match="impossible IR/line/stall values: " + body.hex(" ")):
+        C.GET_ALL.reply.decode(bytes(body))
+    with pytest.raises(ProtocolError, match="impossible"):
+        C.GET_ALL.reply.decode_after(echo + body, echo)
+
+
 KNOWN_REPLIES: list[tuple[str, str, Any]] = [
     ("GET_LIGHT_LEFT", "07 3e", 1854),
     ("GET_LIGHT_CENTER", "12 92", 4754),

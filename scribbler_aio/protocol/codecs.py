@@ -45,10 +45,18 @@ class ReplyCodec(abc.ABC, Generic[T]):
 
 
 # a robot command's 9-byte echo, then the block: IR left/right, light left/center/right, line
-# left/right, stall (a bare block is decoded behind a stand-in echo, so there is one decoder)
-_ECHO_AND_BLOCK = struct.Struct(">9s2B3H3B")
+# left/right, stall; each 0/1 pair read as one big-endian word (a bare block is decoded behind a
+# stand-in echo, so there is one decoder)
+_ECHO_AND_BLOCK = struct.Struct(">9sH3HHB")
+# the four words a pair of 0/1 bytes can make, and the pair each means (a shared tuple: no allocation);
+# any other word has a byte above 1, which no firmware sends
+_BIT_PAIRS = {0x0000: (0, 0), 0x0001: (0, 1), 0x0100: (1, 0), 0x0101: (1, 1)}
 _NO_ECHO = bytes(9)
 _new_reading = object.__new__
+
+
+def _impossible(data: bytes) -> ProtocolError:
+    return ProtocolError(f"sensor block with impossible IR/line/stall values: {bytes(data[-11:]).hex(' ')}")
 
 
 class _SensorBlock(ReplyCodec[SensorReading]):
@@ -62,23 +70,27 @@ class _SensorBlock(ReplyCodec[SensorReading]):
     def decode_after(self, data: bytes, echo: bytes) -> SensorReading:
         # the echo and the block in one unpack, the reading made in place (no call: the hottest decode)
         try:
-            head, ir_l, ir_r, light_l, light_c, light_r, line_l, line_r, stall = _ECHO_AND_BLOCK.unpack(data)
+            head, ir, light_l, light_c, light_r, line, stall = _ECHO_AND_BLOCK.unpack(data)
         except struct.error:  # not 20 bytes: an echo of another length, or a reply cut or padded
             return super().decode_after(data, echo)
         if head != echo:
             raise ProtocolError("the reply does not start with its echo")
-        if (ir_l | ir_r | line_l | line_r | stall) > 1:
-            # IR, line and stall are 0/1 on both firmwares: anything else is a corrupted block
-            block = bytes(data[-11:]).hex(" ")
-            raise ProtocolError(f"sensor block with impossible IR/line/stall values: {block}")
+        # IR, line and stall are 0/1 on both firmwares: anything else is a corrupted block
+        try:
+            ir_pair = _BIT_PAIRS[ir]
+            line_pair = _BIT_PAIRS[line]
+        except KeyError:
+            raise _impossible(data) from None
+        if stall > 1:
+            raise _impossible(data)
         # SensorReading is a frozen dataclass without slots: filling its __dict__ skips the frozen
         # __setattr__ (and costs a quarter of setting slots through their descriptors); the result is
         # the same reading SensorReading(...) makes
         reading: SensorReading = _new_reading(SensorReading)
         fields = reading.__dict__
-        fields["ir"] = (ir_l, ir_r)
+        fields["ir"] = ir_pair
         fields["light"] = (light_l, light_c, light_r)
-        fields["line"] = (line_l, line_r)
+        fields["line"] = line_pair
         fields["stall"] = stall
         return reading
 
