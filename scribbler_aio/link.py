@@ -91,7 +91,22 @@ class Link(LinkCore):
             and not self._out_of_sync
             and not command.resets_robot
         ):
-            self._write(request)
+            begun = self._state.begin(command, args, request, packet, broadcasts_expected)
+            if begun.expectation is None or begun.events or self._trace:
+                self._put(request, begun)
+            else:
+                # what _put() does in this, the common case, inline (a call costs ~1% per command)
+                self._current = request
+                request.allowed = allowed = begun.allowed
+                clock = self._now
+                request.deadline = deadline = clock() + allowed
+                if deadline < self._watchdog_at:
+                    self._arm(deadline)
+                packet = begun.packet
+                self._transport.write(packet)
+                stats = self.stats
+                stats.exchanges += 1
+                stats.bytes_out += len(packet)
         else:
             heapq.heappush(self._queue, (priority, next(self._seq), request))
             if self._current is None:

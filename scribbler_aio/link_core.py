@@ -22,7 +22,7 @@ from .errors import CommandTimeoutError, ConnectionLostError, RobotResetError
 from .link_parts import TRACE, LinkStats, PortLogger, Request, with_port
 from .log_limit import WarningLimiter
 from .options import RobotOptions
-from .protocol.link_events import Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes
+from .protocol.link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes
 from .protocol.link_state import NOT_WHOLE, LinkState
 from .protocol.models import SensorReading
 from .protocol.parser import Broadcast
@@ -171,21 +171,24 @@ class LinkCore(asyncio.Protocol):
     # -- writing and reading ------------------------------------------------------------------------
 
     def _write(self, request: Request[Any]) -> None:
-        transport = self._transport
-        assert transport is not None
+        """Begin ``request``'s exchange and write it (the worker, and the idle link's uncommon cases;
+        ``Link.submit`` writes the common one itself, the same steps inline)."""
         begun = self._state.begin(
             request.command, request.args, request, request.packet, request.broadcasts_expected
         )
+        self._put(request, begun)
+
+    def _put(self, request: Request[Any], begun: Begun) -> None:
+        """Write a begun exchange: its deadline first (when a reply is expected), then its packet."""
+        transport = self._transport
+        assert transport is not None
         if begun.expectation is not None:
             self._current = request
             request.allowed = allowed = begun.allowed
             clock = self._now  # a plain call of the slot's function (self._now() is a generic method load)
             request.deadline = deadline = clock() + allowed
-            if deadline < self._watchdog_at:  # none armed (inf), or armed for later: arm it for this one
-                if self._watchdog is not None:
-                    self._watchdog.cancel()
-                self._watchdog = self._loop.call_at(deadline, self._watch)
-                self._watchdog_at = deadline
+            if deadline < self._watchdog_at:
+                self._arm(deadline)
         packet = begun.packet
         transport.write(packet)
         stats = self.stats
@@ -195,6 +198,13 @@ class LinkCore(asyncio.Protocol):
             self._log.log(TRACE, "-> %s %s", request.command.name, packet.hex(" "))
         if begun.events:
             self._handle(begun.events)
+
+    def _arm(self, deadline: float) -> None:
+        """The watchdog is not armed (``_watchdog_at`` is inf) or armed for later: arm it for ``deadline``."""
+        if self._watchdog is not None:
+            self._watchdog.cancel()
+        self._watchdog = self._loop.call_at(deadline, self._watch)
+        self._watchdog_at = deadline
 
     def _handle(self, events: list[LinkEvent]) -> None:
         for event in events:
@@ -298,8 +308,7 @@ class LinkCore(asyncio.Protocol):
         if request is None:
             return
         if self._loop.time() < request.deadline:
-            self._watchdog = self._loop.call_at(request.deadline, self._watch)
-            self._watchdog_at = request.deadline
+            self._arm(request.deadline)
             return
         self._current = None
         self._state.abandon()
