@@ -8,6 +8,8 @@ half of its ptys) and measured in alternating windows of the same run. Every rob
 back for the window; per-robot rate = its commands / window. The scaling figure is the *slowest* robot's
 rate over the solo rate (1 robot, same client kind, same run); issue 9's target is the library's share
 >= 0.95 of the bare client's share, and library client CPU per command <= 1.3x the bare client's.
+A third kind, the bare client that also decodes each reply with the library's codec (``bare + decode``),
+is measured in the same turns: a diagnostic of how much of the gap is making the typed reading.
 
 ``--only fleet-emulator``: the earlier rows against the project's own emulator, paced and unpaced.
 """
@@ -46,6 +48,7 @@ EMULATOR_TITLE = "(d) fleet scaling on one loop, project emulator (GET_ALL back 
 SIZES = (1, 10, 25, 50, 100)
 QUICK_SIZES = (1, 4)
 PER_PROCESS = 25  # active robots per responder process
+SLICES = 4  # each repeat: every kind runs SLICES slices of seconds / SLICES, in turns
 SHARE_TARGET = ">= 0.95"
 CPU_TARGET = "<= 1.3"
 WIRE_LIMIT = 1 / ((PACKET + SENSOR_BLOCK) * BYTE_TIME)  # the responder's pacing: 192 GET_ALL/s
@@ -73,7 +76,7 @@ async def _window(calls: Sequence[Callable[[], Awaitable[object]]], seconds: flo
 
 
 class _Kind:
-    """The figures of one client kind (library or bare) at one fleet size."""
+    """The figures of one client kind (library, bare, bare + decode) at one fleet size."""
 
     def __init__(self, section: Section, prefix: str, label: str) -> None:
         self.label = label
@@ -82,18 +85,31 @@ class _Kind:
         self.cpu = section.add(Figure(f"{prefix}: {label}: client CPU per command", "us"))
         self.peer_cpu = section.add(Figure(f"{prefix}: {label}: responders' CPU per command", "us"))
         self.slowest_rates: list[float] = []
+        self._counts: list[float] = []  # this repeat's commands per robot, over its slices
+        self._cpu = self._peer_cpu = 0.0
 
-    async def window(
+    async def slice(
         self, calls: Sequence[Callable[[], Awaitable[object]]], procs: list[EmulatorProcess], seconds: float
     ) -> None:
+        """One slice of this repeat: every robot of the kind back to back for ``seconds``."""
         cpu0 = time.process_time()
         peer0 = sum(p.cpu_seconds() for p in procs)
         rates = await _window(calls, seconds)
-        commands = sum(rates) * seconds
-        self.cpu.values.append((time.process_time() - cpu0) / commands * 1e6)
-        self.peer_cpu.values.append((sum(p.cpu_seconds() for p in procs) - peer0) / commands * 1e6)
+        self._cpu += time.process_time() - cpu0
+        self._peer_cpu += sum(p.cpu_seconds() for p in procs) - peer0
+        counts = [r * seconds for r in rates]
+        self._counts = [a + b for a, b in zip(self._counts, counts, strict=True)] if self._counts else counts
+
+    def end_repeat(self, seconds: float) -> None:
+        """The repeat's figures: its slices' ``seconds`` in all, taken together."""
+        commands = sum(self._counts)
+        self.cpu.values.append(self._cpu / commands * 1e6)
+        self.peer_cpu.values.append(self._peer_cpu / commands * 1e6)
+        rates = [c / seconds for c in self._counts]
         self.per_robot.values.append(statistics.median(rates))
         self.slowest_rates.append(min(rates))
+        self._counts = []
+        self._cpu = self._peer_cpu = 0.0
 
 
 async def _measure_responders(config: Config) -> Section:
@@ -106,38 +122,54 @@ async def _measure_responders(config: Config) -> Section:
         prefix = f"{n} robots"
         library = _Kind(section, prefix, "library")
         bare = _Kind(section, prefix, "bare")
+        decoding = _Kind(section, prefix, "bare + decode")
         share = section.add(Figure(f"{prefix}: library share / bare share", "ratio", target=SHARE_TARGET))
         cpu = section.add(Figure(f"{prefix}: library / bare client CPU", "ratio", target=CPU_TARGET))
+        cpu_decoding = section.add(Figure(f"{prefix}: library / (bare + decode) client CPU", "ratio"))
         processes = math.ceil(n / PER_PROCESS)
         per = math.ceil(n / processes)
-        async with responder_fleet(processes, 2 * per, baud=BAUD) as procs:
-            lib_ports = [port for proc in procs for port in proc.ports[:per]][:n]
-            bare_ports = [port for proc in procs for port in proc.ports[per:]][:n]
+        async with responder_fleet(processes, 3 * per, baud=BAUD) as procs:
+            lib_ports, bare_ports, decoding_ports = (
+                [port for proc in procs for port in proc.ports[k * per : (k + 1) * per]][:n] for k in range(3)
+            )
             async with connected(lib_ports) as robots:
                 clients = await asyncio.gather(*(BareClient.open(port) for port in bare_ports))
+                clients += await asyncio.gather(*(BareClient.open(p, decode=True) for p in decoding_ports))
                 try:
-                    lib_calls = [r.get_all for r in robots]
-                    bare_calls = [c.get_all for c in clients]
-                    await _window(lib_calls, 0.2)  # warm-up
-                    await _window(bare_calls, 0.2)
+                    kinds = [
+                        (library, [r.get_all for r in robots]),
+                        (bare, [c.get_all for c in clients[:n]]),
+                        (decoding, [c.get_all for c in clients[n:]]),
+                    ]
+                    for _, calls in kinds:
+                        await _window(calls, 0.2)  # warm-up
                     for i in range(config.repeats):
-                        # alternate which goes first, so a drift in the machine's load hits both alike
-                        order = [(library, lib_calls), (bare, bare_calls)]
-                        for kind, calls in order[:: -1 if i % 2 else 1]:
-                            await kind.window(calls, procs, seconds)
+                        # the kinds take turns in short slices, the first of each turn rotating, so a
+                        # drift in the machine's load (this VM's neighbours) hits all of them alike
+                        for j in range(SLICES):
+                            first = (i + j) % len(kinds)
+                            for kind, calls in kinds[first:] + kinds[:first]:
+                                await kind.slice(calls, procs, seconds / SLICES)
+                        for kind, _ in kinds:
+                            kind.end_repeat(seconds)
                 finally:
                     await asyncio.gather(*(c.close() for c in clients))
-        for kind in (library, bare):
+        for kind in (library, bare, decoding):
             if n == sizes[0]:
                 solo[kind.label] = kind.per_robot.median  # the solo rate of this kind, measured first
             kind.slowest.values[:] = [r / solo[kind.label] for r in kind.slowest_rates]
         share.values[:] = [a / b for a, b in zip(library.slowest.values, bare.slowest.values, strict=True)]
         cpu.values[:] = [a / b for a, b in zip(library.cpu.values, bare.cpu.values, strict=True)]
+        cpu_decoding.values[:] = [
+            a / b for a, b in zip(library.cpu.values, decoding.cpu.values, strict=True)
+        ]
     section.notes.append(
         f"Responder pacing: a reply leaves (9 + 11) x 10 bits / 38400 baud = 5.21 ms after the packet's "
         f"last byte (a Scribbler 2's echo then the body), so one robot tops out at {WIRE_LIMIT:.0f}/s. "
         f"{PER_PROCESS} active robots per responder process (100 robots: 4 processes), all robots of a "
-        "kind on the one client loop (default asyncio loop); the library and bare windows alternate. "
+        "kind on the one client loop (default asyncio loop); the library, bare and bare + decode windows "
+        f"take turns in {SLICES} slices per repeat (the first of each turn rotates), and a repeat's figures "
+        "are its slices together. "
         "Solo = the 1-robot median rate of the same kind in this run; share = slowest robot / solo; "
         "ratios per repeat (paired windows). CPU rows: client process time, and the responder processes' "
         "time (/proc/PID/task/*/schedstat), per command completed in the window."
