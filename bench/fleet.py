@@ -3,11 +3,12 @@
 Headline (section "fleet"): 1, 10, 25, 50 and 100 robots against the cheap paced responder
 (``python -m bench.responder --baud 38400``, 25 active robots per process, so 100 robots use 4), the
 library (``Robot.get_all``) and a bare ``asyncio.Protocol`` client (bench/bare.py) doing the same
-exchange, both connected to the same responder processes (each process serves a library half and a bare
-half of its ptys) and measured in alternating windows of the same run. Every robot runs GET_ALL back to
-back for the window; per-robot rate = its commands / window. The scaling figure is the *slowest* robot's
-rate over the solo rate (1 robot, same client kind, same run); issue 9's target is the library's share
->= 0.95 of the bare client's share, and library client CPU per command <= 1.3x the bare client's.
+exchange, both connected to the same responder processes (each process serves a third of its ptys to
+each client kind) and measured in turns, in short slices, in the same run. Every robot runs GET_ALL back
+to back for each slice; per-robot rate = its commands over a repeat's slices / their time. The scaling
+figure is the *slowest* robot's rate over the solo rate (1 robot, same client kind, same run); issue 9's
+target is the library's share >= 0.95 of the bare client's share, and library client CPU per command
+<= 1.3x the bare client's.
 A third kind, the bare client that also decodes each reply with the library's codec (``bare + decode``),
 is measured in the same turns: a diagnostic of how much of the gap is making the typed reading.
 
@@ -171,8 +172,8 @@ async def _measure_responders(config: Config) -> Section:
         f"take turns in {SLICES} slices per repeat (the first of each turn rotates), and a repeat's figures "
         "are its slices together. "
         "Solo = the 1-robot median rate of the same kind in this run; share = slowest robot / solo; "
-        "ratios per repeat (paired windows). CPU rows: client process time, and the responder processes' "
-        "time (/proc/PID/task/*/schedstat), per command completed in the window."
+        "ratios per repeat. CPU rows: client process time, and the responder processes' "
+        "time (/proc/PID/task/*/schedstat), per command completed in the repeat's slices."
     )
     return section
 
