@@ -102,11 +102,7 @@ class Link(LinkCore):
                 request.deadline = deadline = clock() + allowed
                 if deadline < self._watchdog_at:
                     self._arm(deadline)
-                packet = begun.packet
-                self._transport.write(packet)
-                stats = self.stats
-                stats.exchanges += 1
-                stats.bytes_out += len(packet)
+                self._transport.write(begun.packet)  # counted by the state (stats)
         else:
             heapq.heappush(self._queue, (priority, next(self._seq), request))
             if self._current is None:
@@ -135,7 +131,7 @@ class Link(LinkCore):
                 if attempts <= 0:
                     raise
                 attempts -= 1
-                self.stats.retries += 1
+                self._counts.retries += 1
                 self._log.info("retrying %s after: %s", command.name, exc)
 
     async def drain(self, *, settle: float = 0.0) -> bytes:
@@ -166,7 +162,8 @@ class Link(LinkCore):
 
     def seen_activity(self) -> int:
         """A number that changes whenever a byte moves either way (the keepalive compares two)."""
-        return self.stats.bytes_in + self.stats.bytes_out
+        traffic = self._state.traffic()
+        return self._counts.bytes_in + traffic.bytes_out + traffic.bytes_taken_whole
 
     async def close(self) -> None:
         """Close the port; pending requests fail with ConnectionLostError at once. Bounded by
@@ -210,7 +207,7 @@ class Link(LinkCore):
                     continue
                 _, _, request = heapq.heappop(self._queue)
                 if request.future.done():
-                    self.stats.dropped_before_write += 1  # its caller gave up: nothing written
+                    self._counts.dropped_before_write += 1  # its caller gave up: nothing written
                     continue
                 if self._out_of_sync:
                     failure = await self._resync("the robot was not answering")
@@ -232,6 +229,7 @@ class Link(LinkCore):
 
     async def _resync(self, reason: str) -> ScribblerError | None:
         self._busy = True
+        self._counts.resyncs += 1
         try:
             self._handle(self._state.fail_held("resync"))
             return await resync(self, reason)
@@ -260,7 +258,7 @@ class Link(LinkCore):
             await self.drain(settle=self.options.reset_settle)
         finally:
             self._busy = False
-        self.stats.completed += 1
+        self._counts.completed += 1
         if not request.future.done():
             request.future.set_result(None)
 

@@ -9,6 +9,7 @@ port goes. :class:`~scribbler_aio.link.Link` adds the queue, its worker, recover
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import functools
 import heapq
 import itertools
@@ -37,11 +38,11 @@ class LinkCore(asyncio.Protocol):
     """One robot's wire: the exchange under way, its deadline, and what the replies mean."""
 
     __slots__ = (
-        "_busy", "_closed", "_current", "_guard", "_last_rx", "_log", "_loop", "_lost", "_made",
+        "_busy", "_closed", "_counts", "_current", "_guard", "_last_rx", "_log", "_loop", "_lost", "_made",
         "_new_future", "_now", "_on_broadcast", "_on_lost", "_on_sensors", "_opened", "_out_of_sync",
         "_port_closed", "_queue", "_recovery", "_seq", "_short_read", "_spare", "_state", "_trace",
         "_transport", "_wakeup", "_watchdog", "_watchdog_at", "_worker", "last_sensors", "log", "options",
-        "port", "stats", "warning_limit",
+        "port", "warning_limit",
     )  # fmt: skip
 
     def __init__(
@@ -56,7 +57,8 @@ class LinkCore(asyncio.Protocol):
         self._loop = loop = asyncio.get_running_loop()
         self.port = port
         self.options = options
-        self.stats = LinkStats()
+        # the counters the shell keeps; the state counts the exchanges and the lean replies (stats)
+        self._counts = LinkStats()
         self.last_sensors: SensorReading | None = None  # the latest sensor block (every SET answers one)
         self._state = LinkState(slack=options.reply_timeout, baudrate=options.baudrate)
         self._on_broadcast = on_broadcast
@@ -111,7 +113,6 @@ class LinkCore(asyncio.Protocol):
 
     def data_received(self, data: bytes) -> None:
         size = len(data)
-        self.stats.bytes_in += size
         if self._trace:
             self._log.log(TRACE, "<- %s", data.hex(" "))
         # a read shorter than the read size: the kernel had nothing more, so nothing follows (rule 5)
@@ -120,8 +121,7 @@ class LinkCore(asyncio.Protocol):
         if request is not None and (value := self._state.take_whole(data, nothing_follows)) is not NOT_WHOLE:
             # the lean path: exactly the whole reply to the command on the wire, no event made; then
             # what _complete() does, inlined (this runs once per command, and a call costs ~2%)
-            self._current = None
-            self.stats.completed += 1
+            self._current = None  # the state counted the reply and its bytes (stats)
             if request.command.updates_sensors:
                 self.last_sensors = value
                 if self._on_sensors is not None:
@@ -135,6 +135,7 @@ class LinkCore(asyncio.Protocol):
             if self._queue or self._recovery is not None:
                 self._kick()
             return
+        self._counts.bytes_in += size
         events = self._state.receive(data, nothing_follows)
         if events:
             self._handle(events)
@@ -153,6 +154,19 @@ class LinkCore(asyncio.Protocol):
     def state(self) -> LinkState:
         """The sans-I/O protocol state (modes, parser): read it; change modes only through its methods."""
         return self._state
+
+    @property
+    def stats(self) -> LinkStats:
+        """The link's counters, a snapshot: the shell's own, with the exchanges, the bytes and the
+        replies the state counted (``LinkState.traffic()``)."""
+        counts, traffic = self._counts, self._state.traffic()
+        return dataclasses.replace(
+            counts,
+            exchanges=traffic.exchanges,
+            completed=counts.completed + traffic.taken_whole,
+            bytes_out=traffic.bytes_out,
+            bytes_in=counts.bytes_in + traffic.bytes_taken_whole,
+        )
 
     @property
     def is_connected(self) -> bool:
@@ -190,10 +204,7 @@ class LinkCore(asyncio.Protocol):
             if deadline < self._watchdog_at:
                 self._arm(deadline)
         packet = begun.packet
-        transport.write(packet)
-        stats = self.stats
-        stats.exchanges += 1
-        stats.bytes_out += len(packet)
+        transport.write(packet)  # counted by the state (stats)
         if self._trace:
             self._log.log(TRACE, "-> %s %s", request.command.name, packet.hex(" "))
         if begun.events:
@@ -223,7 +234,7 @@ class LinkCore(asyncio.Protocol):
                 self._failed(event)
             elif kind is ResetHeard:
                 assert isinstance(event, ResetHeard)
-                self.stats.broadcasts += 1
+                self._counts.broadcasts += 1
                 self._log.debug("broadcast from %r", event.broadcast.name)
                 if event.expected:
                     continue
@@ -235,7 +246,7 @@ class LinkCore(asyncio.Protocol):
             else:
                 assert isinstance(event, StrayBytes)
                 data = event.data
-                self.stats.garbage_bytes += len(data)
+                self._counts.garbage_bytes += len(data)
                 if event.expected:
                     if self._log.isEnabledFor(logging.DEBUG):
                         self._log.debug("ignored %d stray bytes: %s", len(data), data[:32].hex(" "))
@@ -246,7 +257,7 @@ class LinkCore(asyncio.Protocol):
 
     def _complete(self, request: Request[Any], value: Any, sensors: bool) -> None:
         """The reply to ``request`` is in (inlined on the lean path in data_received)."""
-        self.stats.completed += 1
+        self._counts.completed += 1
         if sensors:
             self.last_sensors = value
             if self._on_sensors is not None:
@@ -268,9 +279,9 @@ class LinkCore(asyncio.Protocol):
             self._current = None
         error = event.error
         if isinstance(error, RobotResetError):
-            self.stats.resets_seen += 1
+            self._counts.resets_seen += 1
         else:
-            self.stats.protocol_errors += 1
+            self._counts.protocol_errors += 1
         if event.resync:
             self._last_rx = self._loop.time()  # the state discards from here: silence counts from now
             if not request.internal:
@@ -313,7 +324,7 @@ class LinkCore(asyncio.Protocol):
         self._current = None
         self._state.abandon()
         self.discard_input()
-        self.stats.timeouts += 1
+        self._counts.timeouts += 1
         name = request.command.name
         self._settle(
             request,

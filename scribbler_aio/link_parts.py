@@ -29,7 +29,8 @@ class Priority(enum.IntEnum):
 
 @dataclass(slots=True)
 class LinkStats:
-    """Counters of one link, for the demo, the benchmarks and diagnostics."""
+    """Counters of one link, for the demo, the benchmarks and diagnostics. ``Link.stats`` gives a
+    snapshot: the link's own counters with the exchanges, bytes and replies its link state counted."""
 
     exchanges: int = 0  # commands written to the wire (probes and keepalives included)
     completed: int = 0  # replies matched to their command

@@ -22,7 +22,6 @@ __all__ = ["resync"]
 
 async def resync(link: Link, reason: str) -> ScribblerError | None:
     """Bring ``link`` back in step; None when it is, else why not. Only the link's worker calls it."""
-    link.stats.resyncs += 1
     if (more := link.warning_limit.admit("resync")) is not None:
         link.log.warning("resync after %s%s", reason, more)
     if not await _discard_until_quiet(link):

@@ -158,6 +158,32 @@ def test_take_whole_changes_nothing_for_bytes_that_are_not_the_whole_reply(case:
     assert (lean.busy, lean.parser_idle, lean.buffered) == (plain.busy, plain.parser_idle, plain.buffered)
 
 
+def test_traffic_counts_lean_exchanges_on_the_wire_taken_whole_and_gone_another_way() -> None:
+    state = LinkState()
+    light = cmds.GET_LIGHT_ALL.encode()
+    state.begin(cmds.GET_ALL, (), "a")
+    assert tuple(state.traffic()) == (1, 9, 0, 0)  # on the wire: begun, its reply not in yet
+    reply = answer(cmds.GET_ALL)
+    assert state.take_whole(reply, True) == READING
+    for tag in "bc":  # a run of one plan
+        state.begin(cmds.GET_ALL, (), tag)
+        assert state.take_whole(reply, True) == READING
+    assert tuple(state.traffic()) == (3, 27, 3, 3 * len(reply))
+    state.begin(cmds.GET_LIGHT_ALL, (), "d")  # another plan ends the run
+    assert state.take_whole(answer(cmds.GET_LIGHT_ALL, value=(1, 2, 3)), True) == (1, 2, 3)
+    assert tuple(state.traffic()) == (4, 27 + len(light), 4, 3 * len(reply) + 15)
+    state.begin(cmds.GET_ALL, (), "e")  # read in two parts: the parser's, not taken whole
+    assert state.receive(reply[:5]) == []
+    assert completed(state.receive(reply[5:], nothing_follows=True), "e") == READING
+    state.begin(cmds.GET_ALL, (), "f")  # its deadline passed: begun, never taken
+    assert state.abandon() == "f"
+    state.stop_discarding()
+    state.begin(cmds.SET_MOTORS, (150, 50), "g")  # cut off by a resync's discard
+    state.start_discarding()
+    state.stop_discarding()
+    assert tuple(state.traffic()) == (7, 27 + len(light) + 27, 4, 3 * len(reply) + 15)
+
+
 def test_take_whole_leaves_replies_with_a_trailer_or_two_possible_echoes_to_receive() -> None:
     state = LinkState()
     state.assume(echo_mode=True)
@@ -362,6 +388,7 @@ class LinkStateMachine(RuleBasedStateMachine):
         self.faulted: set[int] = set()
         self.pending: bytes = b""
         self.current: int | None = None
+        self.traffic = [0, 0, 0, 0]  # exchanges begun, their bytes; replies taken whole, their bytes
 
     def _take(self, events: list[LinkEvent]) -> None:
         for event in events:
@@ -383,6 +410,8 @@ class LinkStateMachine(RuleBasedStateMachine):
         tag = self.tag
         self.current = tag
         begun = self.state.begin(command, args, tag)
+        self.traffic[0] += 1
+        self.traffic[1] += len(begun.packet)
         self._take(begun.events)
         raw = answer(command, *args, value=value)
         if fault == "garbage":
@@ -398,11 +427,22 @@ class LinkStateMachine(RuleBasedStateMachine):
     @precondition(lambda self: bool(self.pending))
     @rule(size=st.integers(1, 25), short=st.booleans(), lean=st.booleans())
     def feed(self, size: int, short: bool, lean: bool) -> None:
+        self._feed(size, short, lean)
+
+    @precondition(lambda self: bool(self.pending))
+    @rule()
+    def feed_all(self) -> None:
+        """Everything pending in one short read (a reply that came whole), the lean path first."""
+        self._feed(len(self.pending), True, True)
+
+    def _feed(self, size: int, short: bool, lean: bool) -> None:
         chunk, self.pending = self.pending[:size], self.pending[size:]
         nothing_follows = short and not self.pending
         if lean and self.current is not None:  # as the shell does: the lean path first
             value = self.state.take_whole(chunk, nothing_follows)
             if value is not NOT_WHOLE:
+                self.traffic[2] += 1
+                self.traffic[3] += len(chunk)
                 self._take([Completed(self.current, value)])
                 return
         self._take(self.state.receive(chunk, nothing_follows=nothing_follows))
@@ -431,6 +471,16 @@ class LinkStateMachine(RuleBasedStateMachine):
                 if isinstance(event, Completed):
                     assert tag not in self.faulted, f"a faulted reply was returned: {event}"
                     assert event.value == self.expected[tag]
+
+    @precondition(lambda self: self.current is None and not self.state.discarding and not self.pending)
+    @rule()
+    def mode_stated(self) -> None:
+        """The shell states a mode between exchanges: every plan is made again (the counts stay)."""
+        self.state.assume(echo_mode=False)
+
+    @invariant()
+    def traffic_counts_every_exchange_and_every_reply_taken_whole(self) -> None:
+        assert list(self.state.traffic()) == self.traffic
 
     @invariant()
     def bounded(self) -> None:

@@ -15,13 +15,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from ..errors import ScribblerError
 from .parser import Broadcast, Expectation
 
 __all__ = [
-    "Begun", "Completed", "Failed", "Held", "LinkEvent", "ResetHeard", "StrayBytes",
+    "Begun", "Completed", "Failed", "Held", "LinkEvent", "ResetHeard", "StrayBytes", "Traffic",
     "completed",
 ]  # fmt: skip
 
@@ -105,3 +105,14 @@ class Begun:
     events: list[LinkEvent]
     wire_bytes: int = 0  # the packet plus the longest reply allowed (for the deadline's wire time)
     allowed: float = 0.0
+
+
+class Traffic(NamedTuple):
+    """What :meth:`LinkState.traffic` counted: every exchange begun (the shell writes each right after
+    ``begin``) and its packets' bytes; the replies taken whole (:meth:`LinkState.take_whole`) and their
+    bytes. Every other byte read, and every other reply, is the shell's to count."""
+
+    exchanges: int
+    bytes_out: int
+    taken_whole: int
+    bytes_taken_whole: int

@@ -18,10 +18,11 @@ from ..errors import ProtocolError
 from .commands import Command
 from .exchange_plan import NO_EVENTS as _NO_EVENTS
 from .exchange_plan import Plan, plan_exchange
-from .link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes, completed
+from .link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes, Traffic, completed
 from .link_modes import LinkModes
 from .parser import Broadcast, Garbage, ParserState, Reply, ReplyFailed, ReplyParser
 from .reply_rules import check_trailer, reset_error, reset_in_reply
+from .traffic import TrafficCounts
 
 __all__ = [
     "Begun",
@@ -33,6 +34,7 @@ __all__ = [
     "NOT_WHOLE",
     "ResetHeard",
     "StrayBytes",
+    "Traffic",
 ]
 
 
@@ -52,8 +54,8 @@ class LinkState(LinkModes):
     the Fluke in front, orientation, dialect) and how replies teach them: :class:`LinkModes`."""
 
     __slots__ = (
-        "_broadcasts_expected", "_byte_time", "_current", "_discarded", "_discarding", "_held", "_lazy",
-        "_parser", "_parser_used", "_slack", "_tag",
+        "_broadcasts_expected", "_byte_time", "_counts", "_current", "_discarded", "_discarding", "_held",
+        "_lazy", "_parser", "_parser_used", "_slack", "_tag",
     )  # fmt: skip
 
     def __init__(self, *, slack: float = 0.0, baudrate: float | None = None) -> None:
@@ -77,6 +79,7 @@ class LinkState(LinkModes):
         self._lazy = False
         self._discarding = False
         self._discarded = bytearray()
+        self._counts = TrafficCounts()
 
     @property
     def busy(self) -> bool:
@@ -104,6 +107,18 @@ class LinkState(LinkModes):
         parser = self._parser
         idle = parser.state is ParserState.IDLE and not parser.buffered
         return idle and not self._discarded and not self._lazy
+
+    def traffic(self) -> Traffic:
+        """Exchanges begun and their bytes out, replies taken whole and their bytes: exact at any moment
+        (a lean exchange on the wire counts as begun)."""
+        return self._counts.total(self._current if self._lazy else None)
+
+    def _lean_ends(self) -> None:
+        """The lean exchange on the wire (if any) goes on, or ends, other than taken whole: its write
+        counts as an ordinary exchange's."""
+        if self._lazy and self._current is not None:
+            self._counts.count_sent(self._current.packet)
+        self._lazy = False
 
     # -- an exchange ------------------------------------------------------------------------------
 
@@ -153,9 +168,11 @@ class LinkState(LinkModes):
             packet = command.encode(*args)
         if command.resets_robot:
             # SOFT_RESET: the robot reboots mid-echo; what follows is drained by the shell (§4.2)
+            self._counts.count_sent(packet)
             return Begun(packet, None, command.device_time(args), _NO_EVENTS)
         plan = plan or self._expectations.get((command, packet)) or self._plan(command, packet, args)
         if plan.no_reply:
+            self._counts.count_sent(packet)
             # a Fluke setting: nothing comes back (protocol.md §3.2); it takes effect before the next
             if command.teaches_modes:
                 self._learn(command, args, None)
@@ -168,6 +185,7 @@ class LinkState(LinkModes):
             self._lazy = True  # told to the parser only if the reply is not the whole one (receive)
             self._last_plan = plan
             return plan.begun
+        self._counts.count_sent(packet)
         self._parser_used = True
         early = self._parser.expect(expectation)
         if not early:
@@ -186,7 +204,7 @@ class LinkState(LinkModes):
         current = self._current
         if self._lazy:
             # a lean exchange the shell did not take whole (take_whole): the parser is told after all
-            self._lazy = False
+            self._lean_ends()
             assert current is not None
             self._parser.expect(current.expectation)  # nothing is buffered, so no early events
         if nothing_follows and current is not None and self._held is None:
@@ -238,6 +256,11 @@ class LinkState(LinkModes):
             return NOT_WHOLE  # a wrong echo or a bad body: receive() reports it, with the reset scan
         self._lazy = False
         self._current = None
+        counts = self._counts  # one increment counts the exchange, its reply and their bytes
+        if current is counts.run:
+            counts.run_count += 1
+        else:
+            counts.new_run(current)
         return value
 
     def _whole(self, current: Plan, body: bytes) -> list[LinkEvent]:
@@ -257,8 +280,8 @@ class LinkState(LinkModes):
     def abandon(self) -> Any:
         """Give up on the exchange under way (the shell's deadline passed); returns its tag. The line
         is discarded from now on: call :meth:`stop_discarding` once it is quiet."""
+        self._lean_ends()
         current, self._current = self._current, None
-        self._lazy = False
         self.start_discarding()
         return None if current is None else self._tag
 
@@ -290,8 +313,8 @@ class LinkState(LinkModes):
         dropped = bytes(self._discarded) + self._parser.cancel()
         self._discarded.clear()
         self._discarding = False
+        self._lean_ends()
         self._current = None
-        self._lazy = False
         return dropped
 
     # -- internals --------------------------------------------------------------------------------
