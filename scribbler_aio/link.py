@@ -29,7 +29,7 @@ from typing import Any, TypeVar
 
 from .errors import CommandTimeoutError, ConnectionLostError, ProtocolError, RobotResetError, ScribblerError
 from .link_core import LinkCore
-from .link_parts import TRACE, LinkStats, Priority, Request
+from .link_parts import TRACE, LinkStats, Priority, Queued, Request
 from .protocol import commands as cmds
 from .protocol.codecs import ArgValue
 from .protocol.commands import Command
@@ -73,16 +73,6 @@ class Link(LinkCore):
             raise ConnectionLostError(str(lost) if lost else f"{self.port}: not connected") from lost
         new_future = self._new_future  # a plain call (a method call of a slot's value is generic)
         future: asyncio.Future[T] = new_future()
-        request = self._spare
-        if request is None:
-            request = Request(command, args, packet, future, False, broadcasts_expected)
-        else:  # the last lean exchange's request, which nothing refers to any more (LinkCore._spare)
-            self._spare = None
-            request.command = command
-            request.args = args
-            request.packet = packet
-            request.future = future
-            request.broadcasts_expected = broadcasts_expected
         if (
             self._current is None
             and not self._queue
@@ -91,6 +81,13 @@ class Link(LinkCore):
             and not self._out_of_sync
             and not command.resets_robot
         ):
+            request = self._spare
+            if request is None:
+                request = Request(command, future)
+            else:  # the last lean exchange's request, which nothing refers to any more (LinkCore._spare)
+                self._spare = None
+                request.command = command
+                request.future = future
             begun = self._state.begin(command, args, request, packet, broadcasts_expected)
             if begun.expectation is None or begun.events or self._trace:
                 self._put(request, begun)
@@ -104,7 +101,9 @@ class Link(LinkCore):
                     self._arm(deadline)
                 self._transport.write(begun.packet)  # counted by the state (stats)
         else:
-            heapq.heappush(self._queue, (priority, next(self._seq), request))
+            request = Request(command, future)
+            queued: Queued = (priority, next(self._seq), request, args, packet, broadcasts_expected)
+            heapq.heappush(self._queue, queued)
             if self._current is None:
                 self._kick()
         return future
@@ -205,7 +204,7 @@ class Link(LinkCore):
                     reason, self._recovery = self._recovery, None
                     await self._recover(reason)
                     continue
-                _, _, request = heapq.heappop(self._queue)
+                _, _, request, args, packet, broadcasts_expected = heapq.heappop(self._queue)
                 if request.future.done():
                     self._counts.dropped_before_write += 1  # its caller gave up: nothing written
                     continue
@@ -218,9 +217,9 @@ class Link(LinkCore):
                         continue
                     self._out_of_sync = False
                 if request.command.resets_robot:
-                    await self._soft_reset(request)
+                    await self._soft_reset(request, args, packet)
                     continue
-                self._write(request)
+                self._write(request, args, packet, broadcasts_expected)
         except asyncio.CancelledError:
             raise
         except Exception as exc:  # a bug: never leave callers hanging
@@ -245,15 +244,15 @@ class Link(LinkCore):
 
     def _fail_queued(self, failure: ScribblerError) -> None:
         while self._queue:
-            _, _, request = heapq.heappop(self._queue)
+            request = heapq.heappop(self._queue)[2]
             if not request.future.done():
                 self._settle(request, type(failure)(f"{failure}; {request.command.name} was not sent"))
 
-    async def _soft_reset(self, request: Request[Any]) -> None:
+    async def _soft_reset(self, request: Request[Any], args: tuple[ArgValue, ...], packet: bytes) -> None:
         # SOFT_RESET: the robot echoes (S2 only partly) and reboots; broadcasts or a chirp may follow
         self._busy = True
         try:
-            self._write(request)
+            self._write(request, args, packet)
             self._handle(self._state.release_held())
             await self.drain(settle=self.options.reset_settle)
         finally:
@@ -280,5 +279,5 @@ class Link(LinkCore):
     def write_probe(self) -> asyncio.Future[Any]:
         """The resync's probe (GET_ALL), written at once; its failure does not start another resync."""
         future: asyncio.Future[Any] = self._loop.create_future()
-        self._write(Request(cmds.GET_ALL, (), cmds.GET_ALL.encode(), future, internal=True))
+        self._write(Request(cmds.GET_ALL, future, internal=True), (), cmds.GET_ALL.encode())
         return future

@@ -20,9 +20,10 @@ from collections.abc import Callable
 from typing import Any
 
 from .errors import CommandTimeoutError, ConnectionLostError, RobotResetError
-from .link_parts import TRACE, LinkStats, PortLogger, Request, with_port
+from .link_parts import TRACE, LinkStats, PortLogger, Queued, Request, with_port
 from .log_limit import WarningLimiter
 from .options import RobotOptions
+from .protocol.codecs import ArgValue
 from .protocol.link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes
 from .protocol.link_state import NOT_WHOLE, LinkState
 from .protocol.models import SensorReading
@@ -65,7 +66,7 @@ class LinkCore(asyncio.Protocol):
         self._on_sensors = on_sensors
         self._on_lost = on_lost
         self._log = self.log = PortLogger(_log, {"port": port})
-        self._queue: list[tuple[int, int, Request[Any]]] = []
+        self._queue: list[Queued] = []
         self._seq = itertools.count()
         self._transport: asyncio.Transport | None = None  # None once the link is lost
         self._opened: asyncio.Transport | None = None  # kept, so close() can wait for the port to close
@@ -184,13 +185,16 @@ class LinkCore(asyncio.Protocol):
 
     # -- writing and reading ------------------------------------------------------------------------
 
-    def _write(self, request: Request[Any]) -> None:
-        """Begin ``request``'s exchange and write it (the worker, and the idle link's uncommon cases;
-        ``Link.submit`` writes the common one itself, the same steps inline)."""
-        begun = self._state.begin(
-            request.command, request.args, request, request.packet, request.broadcasts_expected
-        )
-        self._put(request, begun)
+    def _write(
+        self,
+        request: Request[Any],
+        args: tuple[ArgValue, ...],
+        packet: bytes,
+        broadcasts_expected: bool = False,
+    ) -> None:
+        """Begin ``request``'s exchange and write it (the worker and the resync's probe; ``Link.submit``
+        begins an idle link's command itself)."""
+        self._put(request, self._state.begin(request.command, args, request, packet, broadcasts_expected))
 
     def _put(self, request: Request[Any], begun: Begun) -> None:
         """Write a begun exchange: its deadline first (when a reply is expected), then its packet."""

@@ -13,7 +13,7 @@ from .errors import ScribblerError
 from .protocol.codecs import ArgValue
 from .protocol.commands import Command
 
-__all__ = ["TRACE", "LinkStats", "PortLogger", "Priority", "Request", "with_port"]
+__all__ = ["TRACE", "LinkStats", "PortLogger", "Priority", "Queued", "Request", "with_port"]
 
 TRACE = 5
 logging.addLevelName(TRACE, "TRACE")
@@ -52,16 +52,19 @@ class LinkStats:
 
 @dataclass(eq=False, slots=True)
 class Request(Generic[T]):
-    """One command on its way: what to write, who waits, and (once written) its deadline."""
+    """One command: who waits, and (once written) its deadline. What to write (its arguments and
+    packet) goes with it in the queue (:data:`Queued`), or straight to the link state's ``begin``."""
 
     command: Command[T]
-    args: tuple[ArgValue, ...]
-    packet: bytes
     future: asyncio.Future[T]
     internal: bool = False  # the link's own probe
-    broadcasts_expected: bool = False
     deadline: float = 0.0  # loop time
     allowed: float = 0.0  # seconds the link allows for the reply
+
+
+# a queued request: (priority, order of submission, the request, its arguments, its packet, whether
+# a name broadcast may still precede its echo); the first two make the heap's order
+Queued = tuple[int, int, Request[Any], tuple[ArgValue, ...], bytes, bool]
 
 
 class PortLogger(logging.LoggerAdapter[logging.Logger]):
