@@ -50,14 +50,17 @@ class Link(LinkCore):
     def submit(
         self,
         command: Command[T],
-        *args: ArgValue,
+        args: tuple[ArgValue, ...] = (),
         priority: Priority = Priority.NORMAL,
         broadcasts_expected: bool = False,
     ) -> asyncio.Future[T]:
-        """Send ``command``; the future resolves with its decoded reply. Synchronous on purpose: an idle
-        link writes it right here, and a caller in a ``finally`` (a timed motion's stop) can send
-        without awaiting. ``broadcasts_expected``: the robot may still be finishing a name broadcast
-        (the first command after connect), so one before the echo is not a reset.
+        """Send ``command`` with ``args``; the future resolves with its decoded reply. Synchronous on
+        purpose: an idle link writes it right here, and a caller in a ``finally`` (a timed motion's
+        stop) can send without awaiting. The arguments come as one tuple, as ``LinkState.begin`` takes
+        them: with no ``*args`` and no keyword-only parameter the interpreter calls this method on its
+        quick path (about 0.7% of a command's cost). ``broadcasts_expected``: the robot may still be
+        finishing a name broadcast (the first command after connect), so one before the echo is not a
+        reset.
 
         Raises TypeError or ValueError for bad arguments and ConnectionLostError once the link is gone,
         before anything is queued or written; FlukeUnsupportedError for a command the dongle cannot do
@@ -123,9 +126,7 @@ class Link(LinkCore):
         attempts = self.options.retry_reads if command.idempotent else 0
         while True:
             try:
-                return await self.submit(
-                    command, *args, priority=priority, broadcasts_expected=broadcasts_expected
-                )
+                return await self.submit(command, args, priority, broadcasts_expected)
             except _RETRYABLE as exc:
                 if attempts <= 0:
                     raise

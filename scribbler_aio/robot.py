@@ -197,7 +197,7 @@ class Robot(FlukeMixin, Scribbler2Mixin):
                 "command must be a Command of scribbler_aio.protocol.commands (e.g. commands.GET_ALL; "
                 f"commands.by_name() finds one by name), got {_preview(command)}"
             )
-        return await self._conn.send(command, *args)
+        return await self._conn.send(command, args)
 
     # -- motion -------------------------------------------------------------------------------------
 
@@ -224,15 +224,15 @@ class Robot(FlukeMixin, Scribbler2Mixin):
 
     async def stop(self) -> None:
         """Stop both motors (SET_MOTORS_OFF); overtakes every command still queued."""
-        await self._conn.send(cmds.SET_MOTORS_OFF, priority=Priority.URGENT)
+        await self._conn.send(cmds.SET_MOTORS_OFF, (), Priority.URGENT)
 
     async def _drive(self, left: float, right: float, seconds: float | None) -> None:
         packet_args = (_wheel_byte(right), _wheel_byte(left))
         if seconds is None:
-            await self._conn.send(cmds.SET_MOTORS, *packet_args)
+            await self._conn.send(cmds.SET_MOTORS, packet_args)
             return
         try:
-            await self._conn.send(cmds.SET_MOTORS, *packet_args)
+            await self._conn.send(cmds.SET_MOTORS, packet_args)
             await asyncio.sleep(seconds)
         except BaseException:
             await self._stop_after_motion(raise_errors=False)
@@ -259,9 +259,9 @@ class Robot(FlukeMixin, Scribbler2Mixin):
         if frequency2 is not None:
             hz.append(round(_number(frequency2, "frequency2 (Hz)", minimum=0.0, maximum=65535.0)))
         if frequency2 is None:
-            await self._conn.send(cmds.SET_SPEAKER, ms, hz[0])
+            await self._conn.send(cmds.SET_SPEAKER, (ms, hz[0]))
         else:
-            await self._conn.send(cmds.SET_SPEAKER_2, ms, hz[0], hz[1])
+            await self._conn.send(cmds.SET_SPEAKER_2, (ms, hz[0], hz[1]))
 
     async def set_led(self, position: LedPosition, on: bool) -> None:
         on_cmd, off_cmd = _choice(_LEDS, position, "position")
@@ -269,7 +269,7 @@ class Robot(FlukeMixin, Scribbler2Mixin):
 
     async def set_leds(self, left: bool, center: bool, right: bool) -> None:
         bits = (int(_flag(left, "left")), int(_flag(center, "center")), int(_flag(right, "right")))
-        await self._conn.send(cmds.SET_LED_ALL, *bits)
+        await self._conn.send(cmds.SET_LED_ALL, bits)
 
     async def set_volume(self, on: bool) -> None:
         """Speaker on (SET_LOUD) or off (SET_QUIET); persisted by the robot."""
@@ -277,7 +277,7 @@ class Robot(FlukeMixin, Scribbler2Mixin):
 
     async def set_echo_mode(self, on: bool) -> None:
         """Turn the trailer byte after every reply on or off (persisted). The link follows either way."""
-        await self._conn.send(cmds.SET_ECHO_MODE, int(_flag(on, "on")))
+        await self._conn.send(cmds.SET_ECHO_MODE, (int(_flag(on, "on")),))
 
     async def soft_reset(self) -> None:
         """Reboot the robot, wait for it, and set it up again; later commands work as before."""
@@ -347,8 +347,8 @@ class Robot(FlukeMixin, Scribbler2Mixin):
     async def set_name(self, name: str) -> None:
         """Store a name of at most 16 printable ASCII characters (persisted)."""
         first, second = _text16(name, "name")
-        await self._conn.send(cmds.SET_NAME1, first)
-        await self._conn.send(cmds.SET_NAME2, second)
+        await self._conn.send(cmds.SET_NAME1, (first,))
+        await self._conn.send(cmds.SET_NAME2, (second,))
         self._name = name.rstrip(" ")
 
     async def get_password(self) -> str:
@@ -358,8 +358,8 @@ class Robot(FlukeMixin, Scribbler2Mixin):
 
     async def set_password(self, password: str) -> None:
         first, second = _text16(password, "password")
-        await self._conn.send(cmds.SET_PASS1, first)
-        await self._conn.send(cmds.SET_PASS2, second)
+        await self._conn.send(cmds.SET_PASS1, (first,))
+        await self._conn.send(cmds.SET_PASS2, (second,))
 
     async def get_data(self) -> bytes:
         """The 8 bytes of user flash data (bytes 0-3 are the Scribbler 1's motor fudge factors)."""
@@ -367,12 +367,12 @@ class Robot(FlukeMixin, Scribbler2Mixin):
 
     async def set_data(self, data: bytes) -> None:
         """Write the 8 bytes of user flash data (a bytes-like object of exactly 8 bytes)."""
-        await self._conn.send(cmds.SET_DATA, _bytes_like(data, "data", size=8))
+        await self._conn.send(cmds.SET_DATA, (_bytes_like(data, "data", size=8),))
 
     async def set_single_data(self, index: int, value: int) -> None:
         """Write byte ``index`` (0-7) of the user flash data to ``value`` (0-255)."""
         index = _integer(index, "index", minimum=0, maximum=7)
-        await self._conn.send(cmds.SET_SINGLE_DATA, index, _integer(value, "value", minimum=0, maximum=255))
+        await self._conn.send(cmds.SET_SINGLE_DATA, (index, _integer(value, "value", minimum=0, maximum=255)))
 
     def __repr__(self) -> str:
         return f"<Robot {self._name or '?'} on {self.port} ({self._conn.state.value})>"

@@ -37,7 +37,9 @@ SetUp = Callable[[Link], Awaitable[None]]
 
 
 class Sender(Protocol):
-    def __call__(self, command: Command[T], *args: ArgValue, priority: Priority = ...) -> Awaitable[T]: ...
+    def __call__(
+        self, command: Command[T], args: tuple[ArgValue, ...] = ..., priority: Priority = ...
+    ) -> Awaitable[T]: ...
 
 
 class Session:
@@ -54,7 +56,7 @@ class Session:
         self._sends = False  # self._state.sends, kept as a plain flag for the hot path
         self._retries = options.retry_reads
         # Send through the current link; while reconnecting, wait for it first (up to the command's own
-        # bound). ``send(command, *args, priority=...)`` returns an awaitable; no coroutine of its own
+        # bound). ``send(command, args, priority)`` returns an awaitable; no coroutine of its own
         # while the robot is ready.
         self.send: Sender = self._send_checked
         # calls made while reconnecting wait on these; resolved when the robot is READY or CLOSED
@@ -220,7 +222,7 @@ class Session:
         if link is None or not self.is_connected:
             return None  # never opened, lost, reconnecting or closed: nothing to tell the robot
         try:
-            return link.submit(command, priority=Priority.URGENT)
+            return link.submit(command, (), Priority.URGENT)
         except ConnectionLostError:
             return None
 
@@ -338,13 +340,13 @@ class Session:
             self.send = self._send_checked
 
     def _send_checked(
-        self, command: Command[T], *args: ArgValue, priority: Priority = Priority.NORMAL
+        self, command: Command[T], args: tuple[ArgValue, ...] = (), priority: Priority = Priority.NORMAL
     ) -> Awaitable[T]:
         link = self._link
         if self._sends and link is not None:
             if self._retries and command.idempotent:
                 return link.request(command, *args, priority=priority)
-            return link.submit(command, *args, priority=priority)
+            return link.submit(command, args, priority)
         return self._send_when_ready(command, args, priority)
 
     async def _send_when_ready(
@@ -367,7 +369,7 @@ class Session:
             raise ScribblerError(f"{self.port}: robot is closed")
         if not state.sends:
             raise ConnectionLostError(f"{self.port}: not connected ({state.value})")
-        return await self._send_checked(command, *args, priority=priority)
+        return await self._send_checked(command, args, priority)
 
     def submit_now(
         self, command: Command[T], *args: ArgValue, priority: Priority = Priority.URGENT
@@ -376,4 +378,4 @@ class Session:
         link = self._link
         if link is None:
             raise ConnectionLostError(f"{self.port}: not connected")
-        return link.submit(command, *args, priority=priority)
+        return link.submit(command, args, priority)

@@ -468,7 +468,7 @@ async def test_reply_cut_short_times_out_and_the_partial_bytes_are_discarded(fas
     rig = fast_rig
     link, fake, robot = rig.link, rig.fake, rig.robot
     robot.answer_next(Answer(cut_after=cut))
-    first = link.submit(cmds.SET_MOTORS, 120, 80)
+    first = link.submit(cmds.SET_MOTORS, (120, 80))
     queued = link.submit(cmds.GET_IR_ALL)
     with pytest.raises(CommandTimeoutError):
         await bounded(first)
@@ -507,7 +507,7 @@ async def test_reply_late_past_the_link_deadline_is_discarded_by_the_resync(make
 async def test_echo_mismatch_is_a_protocol_error_then_resync(rig: Rig, index: int, bytewise: bool) -> None:
     link, fake, robot = rig.link, rig.fake, rig.robot
     robot.answer_next(Answer(corrupt_echo=index, bytewise=bytewise))
-    first = link.submit(cmds.SET_MOTORS, 150, 50)
+    first = link.submit(cmds.SET_MOTORS, (150, 50))
     queued = link.submit(cmds.GET_IR_ALL)
     with pytest.raises(ProtocolError) as info:
         await bounded(first)
@@ -650,7 +650,7 @@ async def test_fluke_rewritten_set_motors_echo_is_accepted_via_a_fluke(rig: Rig)
 async def test_fluke_rewritten_set_motors_echo_is_rejected_without_a_fluke(rig: Rig) -> None:
     link, robot = rig.link, rig.robot
     robot.fluke_forward = True  # the link was not told about the Fluke
-    first = link.submit(cmds.SET_MOTORS, 200, 150)
+    first = link.submit(cmds.SET_MOTORS, (200, 150))
     queued = link.submit(cmds.GET_IR_ALL)
     with pytest.raises(ProtocolError):
         await bounded(first)
@@ -773,7 +773,7 @@ async def test_urgent_request_overtakes_queued_normal_ones(rig: Rig) -> None:
     robot.answer_next(Answer(hold_after=0))
     first = link.submit(cmds.GET_LIGHT_ALL)
     await fake.until(lambda: bool(robot.answered) and robot.answered[0].held)
-    normal = [link.submit(cmds.SET_MOTORS, 150 + i, 50) for i in range(3)]
+    normal = [link.submit(cmds.SET_MOTORS, (150 + i, 50)) for i in range(3)]
     background = link.submit(cmds.GET_STALL, priority=Priority.BACKGROUND)
     urgent = link.submit(cmds.SET_MOTORS_OFF, priority=Priority.URGENT)
     robot.release(0)
@@ -808,7 +808,7 @@ async def test_bad_arguments_raise_value_error_before_anything_is_written(
     rig: Rig, command: Command[Any], args: tuple[Any, ...]
 ) -> None:
     with pytest.raises((TypeError, ValueError)) as info:  # TypeError for a str where an int belongs
-        rig.link.submit(command, *args)
+        rig.link.submit(command, args)
     assert not isinstance(info.value, ScribblerError)
     with pytest.raises((TypeError, ValueError)):
         await rig.link.request(command, *args)
