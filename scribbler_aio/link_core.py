@@ -117,9 +117,12 @@ class LinkCore(asyncio.Protocol):
         if self._trace:
             self._log.log(TRACE, "<- %s", data.hex(" "))
         # a read shorter than the read size: the kernel had nothing more, so nothing follows (rule 5)
-        nothing_follows = size < self._short_read
         request = self._current
-        if request is not None and (value := self._state.take_whole(data, nothing_follows)) is not NOT_WHOLE:
+        if (
+            request is not None
+            and size < self._short_read
+            and (value := self._state.take_whole(data, True)) is not NOT_WHOLE
+        ):
             # the lean path: exactly the whole reply to the command on the wire, no event made; then
             # what _complete() does, inlined (this runs once per command, and a call costs ~2%)
             self._current = None  # the state counted the reply and its bytes (stats)
@@ -137,7 +140,7 @@ class LinkCore(asyncio.Protocol):
                 self._kick()
             return
         self._counts.bytes_in += size
-        events = self._state.receive(data, nothing_follows)
+        events = self._state.receive(data, size < self._short_read)
         if events:
             self._handle(events)
         elif self._state.discarding:

@@ -67,7 +67,9 @@ class LinkState(LinkModes):
         self._byte_time = 0.0 if baudrate is None else 10 / baudrate
         self._parser = ReplyParser()
         # the parser was told or fed something since it was last seen idle and empty (a lean exchange
-        # leaves it untouched, so the next begin() need not ask it)
+        # leaves it untouched, so the next begin() need not ask it); also True while a reply is held or
+        # the line is discarded (both start from the parser's side, or set it), so begin()'s lean check
+        # is one test for the three
         self._parser_used = False
         # the exchange under way: its plan, the shell's tag, whether a broadcast may precede its echo
         self._current: Plan | None = None
@@ -148,14 +150,7 @@ class LinkState(LinkModes):
         plan = self._last_plan  # a command sent again and again (GET_ALL in a loop) skips the dict
         if plan is None or plan.command is not command or plan.packet is not packet:
             plan = self._expectations.get((command, packet))  # type: ignore[arg-type]
-        if (
-            plan is not None
-            and plan.whole
-            and self._current is None
-            and self._held is None
-            and not self._discarding
-            and not self._parser_used
-        ):
+        if plan is not None and plan.whole and self._current is None and not self._parser_used:
             # the lean path: a planned exchange whose reply may come whole, and nothing else under way
             self._current = self._last_plan = plan
             self._tag = tag
@@ -247,8 +242,9 @@ class LinkState(LinkModes):
         exchange (its one echo, then a fixed body, no trailer) and nothing follows it, the reply's
         decoded value, with the exchange finished and no event made. Otherwise :data:`NOT_WHOLE`, with
         nothing changed: feed the same bytes to :meth:`receive`, which reports what they are."""
-        current = self._current
-        if not (self._lazy and nothing_follows and current is not None and len(data) == current.whole):
+        # _lazy is only ever True with an exchange under way, so _current is a plan wherever it is read
+        current: Plan = self._current  # type: ignore[assignment]
+        if not (self._lazy and nothing_follows and len(data) == current.whole):
             return NOT_WHOLE
         try:
             value = current.codec.decode_after(data, current.echo)
@@ -306,6 +302,7 @@ class LinkState(LinkModes):
     def start_discarding(self) -> None:
         """From now on every byte read is dropped unparsed (the shell waits for a quiet line)."""
         self._discarding = True
+        self._parser_used = True  # no lean exchange until the parser is seen idle and empty again
 
     def stop_discarding(self) -> bytes:
         """Forget the expectation, the buffer and what was dropped; returns the first bytes dropped
