@@ -162,8 +162,8 @@ class Link(LinkCore):
 
     def seen_activity(self) -> int:
         """A number that changes whenever a byte moves either way (the keepalive compares two)."""
-        traffic = self._state.traffic()
-        return self._counts.bytes_in + traffic.bytes_out + traffic.bytes_taken_whole
+        stats = self.stats
+        return stats.bytes_in + stats.bytes_out
 
     async def close(self) -> None:
         """Close the port; pending requests fail with ConnectionLostError at once. Bounded by
@@ -226,6 +226,17 @@ class Link(LinkCore):
         except Exception as exc:  # a bug: never leave callers hanging
             self._log.exception("link worker crashed")
             self._abort(exc)
+
+    def _write(
+        self,
+        request: Request[Any],
+        args: tuple[ArgValue, ...],
+        packet: bytes,
+        broadcasts_expected: bool = False,
+    ) -> None:
+        """Begin ``request``'s exchange and write it (the worker and the resync's probe; ``submit``
+        begins an idle link's command itself)."""
+        self._put(request, self._state.begin(request.command, args, request, packet, broadcasts_expected))
 
     async def _resync(self, reason: str) -> ScribblerError | None:
         self._busy = True

@@ -9,7 +9,6 @@ port goes. :class:`~scribbler_aio.link.Link` adds the queue, its worker, recover
 from __future__ import annotations
 
 import asyncio
-import dataclasses
 import functools
 import heapq
 import itertools
@@ -23,7 +22,6 @@ from .errors import CommandTimeoutError, ConnectionLostError, RobotResetError
 from .link_parts import TRACE, LinkStats, PortLogger, Queued, Request, with_port
 from .log_limit import WarningLimiter
 from .options import RobotOptions
-from .protocol.codecs import ArgValue
 from .protocol.link_events import Begun, Completed, Failed, Held, LinkEvent, ResetHeard, StrayBytes
 from .protocol.link_state import NOT_WHOLE, LinkState
 from .protocol.models import SensorReading
@@ -161,16 +159,8 @@ class LinkCore(asyncio.Protocol):
 
     @property
     def stats(self) -> LinkStats:
-        """The link's counters, a snapshot: the shell's own, with the exchanges, the bytes and the
-        replies the state counted (``LinkState.traffic()``)."""
-        counts, traffic = self._counts, self._state.traffic()
-        return dataclasses.replace(
-            counts,
-            exchanges=traffic.exchanges,
-            completed=counts.completed + traffic.taken_whole,
-            bytes_out=traffic.bytes_out,
-            bytes_in=counts.bytes_in + traffic.bytes_taken_whole,
-        )
+        """The link's counters, a snapshot: its own, with what the state counted (``traffic()``)."""
+        return self._counts.with_traffic(self._state.traffic())
 
     @property
     def is_connected(self) -> bool:
@@ -187,17 +177,6 @@ class LinkCore(asyncio.Protocol):
         return len(self._queue) + (1 if self._current is not None else 0)
 
     # -- writing and reading ------------------------------------------------------------------------
-
-    def _write(
-        self,
-        request: Request[Any],
-        args: tuple[ArgValue, ...],
-        packet: bytes,
-        broadcasts_expected: bool = False,
-    ) -> None:
-        """Begin ``request``'s exchange and write it (the worker and the resync's probe; ``Link.submit``
-        begins an idle link's command itself)."""
-        self._put(request, self._state.begin(request.command, args, request, packet, broadcasts_expected))
 
     def _put(self, request: Request[Any], begun: Begun) -> None:
         """Write a begun exchange: its deadline first (when a reply is expected), then its packet."""

@@ -12,6 +12,7 @@ from typing import Any, Generic, TypeVar
 from .errors import ScribblerError
 from .protocol.codecs import ArgValue
 from .protocol.commands import Command
+from .protocol.link_events import Traffic
 
 __all__ = ["TRACE", "LinkStats", "PortLogger", "Priority", "Queued", "Request", "with_port"]
 
@@ -44,6 +45,17 @@ class LinkStats:
     broadcasts: int = 0
     garbage_bytes: int = 0
     dropped_before_write: int = 0  # requests whose caller gave up while they were queued
+
+    def with_traffic(self, traffic: Traffic) -> LinkStats:
+        """These counters (a link shell's own) with what its link state counted: every exchange and its
+        bytes out, and the replies taken whole with their bytes."""
+        return dataclasses.replace(
+            self,
+            exchanges=traffic.exchanges,
+            completed=self.completed + traffic.taken_whole,
+            bytes_out=traffic.bytes_out,
+            bytes_in=self.bytes_in + traffic.bytes_taken_whole,
+        )
 
     def plus(self, other: LinkStats) -> LinkStats:
         """Field-by-field sum (a Robot's counters over the links its reconnects used)."""
