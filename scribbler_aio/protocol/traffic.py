@@ -31,23 +31,22 @@ class TrafficCounts:
 
     def new_run(self, plan: Plan) -> None:
         """``plan``'s reply was taken whole, and the last one taken whole was another plan's."""
-        run, n = self.run, self.run_count
-        if run is not None:
-            self.taken += n
-            self.taken_out += n * len(run.packet)
-            self.taken_in += n * run.whole
+        self.taken, self.taken_out, self.taken_in = self._taken_with_run()
         self.run, self.run_count = plan, 1
+
+    def _taken_with_run(self) -> tuple[int, int, int]:
+        """The lean exchanges, their bytes out and their replies' bytes, the current run included."""
+        run, n = self.run, self.run_count
+        if run is None:
+            return self.taken, self.taken_out, self.taken_in
+        return self.taken + n, self.taken_out + n * len(run.packet), self.taken_in + n * run.whole
 
     def total(self, lean_on_the_wire: Plan | None) -> Traffic:
         """The counts added up; ``lean_on_the_wire``: the plan of a lean exchange written and not taken
         whole yet (it counts as begun)."""
-        run, n = self.run, self.run_count
-        exchanges, bytes_out = self.sent + self.taken + n, self.sent_bytes + self.taken_out
-        taken_in = self.taken_in
-        if run is not None:
-            bytes_out += n * len(run.packet)
-            taken_in += n * run.whole
+        taken, taken_out, taken_in = self._taken_with_run()
+        exchanges, bytes_out = self.sent + taken, self.sent_bytes + taken_out
         if lean_on_the_wire is not None:
             exchanges += 1
             bytes_out += len(lean_on_the_wire.packet)
-        return Traffic(exchanges, bytes_out, self.taken + n, taken_in)
+        return Traffic(exchanges, bytes_out, taken, taken_in)
